@@ -52,6 +52,27 @@ Why a mass-damper and not the paper's PI (the loop algebra; numbers for this cel
   3 kg hand with +8 ms each end in a protective stop, which they do not with it. Measured
   figures: bench/bench_stability_map.py.
 
+* Deceleration damping (``brake_damping_nspm`` D_b, ``brake_power_w`` P_b, ``brake_tau_s``).
+  The grip's own mode rings at the corners, where the intent stops: (M + m_post) x'' +
+  (D + D_h) x' + K x = K x0 has ζ = (D + D_h) / (2 √(K (M + m_post))), 0.17 at K 300, D_h 2 and
+  a 1.5 kg hand (m_post 2.5 kg, M 1.5, D 10), so the tool overshoots the corner by ~60 % of its
+  approach and its back swing carries the 4 mm stylus ball 2 mm inside the 6 mm stand-off: the
+  protective stops of K 300 / D 2 / +4 ms on the stability map were wall contacts at 3.9-4.0 mm
+  from the wall (ticks.csv). A larger fixed D costs lag D v / K (0.47 mm per N·s/m at K 300 and
+  the trace's 0.14 m/s), but the person announces the stop: their force opposes the motion. So
+  D + D_b b, with b = min(1, -F·v / P_b) while F·v < 0 (else 0), low-passed over ``brake_tau_s``
+  (the operator's intent as a variable admittance, as Duchaine & Gosselin, 2007, read it from the
+  force's derivative). D_b 150 N·s/m gives that mode ζ ≈ 2.3 for the braking half cycle only;
+  0.15 s keeps the brake on through one corner's deceleration and away from the sign of F·v at
+  the 20-40 Hz of residual chatter (unsmoothed, the tool's > 20 Hz velocity p2p at +4 ms rose from
+  10-15 to 22-40 mm/s). Passive by construction: M is unchanged and D(t) >= 0, so d/dt(½ M v²) =
+  F v - D(t) v² <= F v for any D(t), and each period's coefficients are the exact discretisation.
+  Measured (bench/bench_stability_map.py, 162 points K 100-5000 × D × m 0.5-3 kg × 0/4/8 ms):
+  stable 127 -> 137, stops at 0/+4 ms 12 -> 8, > 5 % chatter 8 -> 4 (max 33 -> 16 %), +8 ms at
+  K <= 2000 stopped or sustained 12 -> 8 of 36; nominal hand unchanged within 0.01 mm of lag and
+  0.1 N of peak force; the cost, at the lightly damped K 300 / D 2 grips with +4-8 ms, up to
+  ~1-3 mm more lag and ~3 N more peak hand force.
+
 The velocity state is continuous through any change of M and D; inside the dead band the twist
 also decays with ``release_tau_s`` (a brake, like the PI's integral decay) and is snapped to
 zero below the rest speed, so a released handle brings the arm to a true stop within a few
@@ -86,6 +107,8 @@ FloatArray = npt.NDArray[np.float64]
 #: Below these speeds with no force outside the dead band, the admittance is set to rest.
 REST_SPEED_MPS = 1e-4
 REST_RATE_RADPS = 1e-3
+#: Below this brake level the brake's damping is left out (the cached coefficients are used).
+BRAKE_MIN_LEVEL = 1e-3
 
 
 def _zeros6() -> FloatArray:
@@ -102,6 +125,7 @@ class AdmittanceState:
     w_T: FloatArray = field(default_factory=_zeros6)
     stop: ProtectiveStop | None = None
     ticks: int = 0
+    brake_level: float = 0.0
 
     def reset(self) -> None:
         self.w_T_filtered = np.zeros(6)
@@ -109,6 +133,7 @@ class AdmittanceState:
         self.w_T = np.zeros(6)
         self.stop = None
         self.ticks = 0
+        self.brake_level = 0.0
 
 
 class AdmittanceController:
@@ -133,6 +158,7 @@ class AdmittanceController:
         self._period = math.nan
         self._lp = 0.0
         self._release = 0.0
+        self._brake_a = 0.0  # the brake level's smoothing gain per period
         # Φ, Γ of the translation and the rotation part for the (M, D) they were computed at
         self._coeffs_key = (math.nan, math.nan)
         self._coeffs: tuple[tuple[float, ...], tuple[float, ...]] = ((), ())
@@ -164,6 +190,7 @@ class AdmittanceController:
             self._period = period
             self._lp = lowpass_gain(self.config.low_pass.cutoff_hz, period)
             self._release = math.exp(-period / self.config.dynamics.release_tau_s)
+            self._brake_a = -math.expm1(-period / self.config.dynamics.brake_tau_s)
             self._coeffs_key = (math.nan, math.nan)
         st = self.state
         st.ticks += 1
@@ -213,11 +240,22 @@ class AdmittanceController:
             )
         v_old = st.v_T.tolist()
         w_old = st.w_T.tolist()
+        coeffs = self._coeffs
+        dyn = self.config.dynamics
+        if dyn.brake_damping_nspm > 0.0:
+            # deceleration intent: the force (past the dead band) opposes the motion
+            p_in = error[0] * v_old[0] + error[1] * v_old[1] + error[2] * v_old[2]
+            wanted = min(1.0, -p_in / dyn.brake_power_w) if p_in < 0.0 else 0.0
+            st.brake_level += self._brake_a * (wanted - st.brake_level)
+            if st.brake_level > BRAKE_MIN_LEVEL:
+                d_b = mon.damping + dyn.brake_damping_nspm * st.brake_level
+                lin = discretize(mon.mass, d_b, self._hf[0], self._hf_omega, period)
+                coeffs = (lin, coeffs[1])
         v_raw = [0.0] * 6
         w_new = [0.0] * 6
         release = self._release
         for part, rest in ((0, REST_SPEED_MPS), (1, REST_RATE_RADPS)):
-            p11, p12, p21, p22, g1, g2 = self._coeffs[part]
+            p11, p12, p21, p22, g1, g2 = coeffs[part]
             idx = range(3 * part, 3 * part + 3)
             quiet = error[3 * part] == 0.0 and error[3 * part + 1] == 0.0
             quiet = quiet and error[3 * part + 2] == 0.0

@@ -44,6 +44,10 @@ class VirtualDynamicsConfig:
     release_tau_s: inside the dead band the twist also decays with this time constant, s
     (0.005..5), so a released handle stops the arm. The monitor raises D (and B in proportion)
     and M (and J in proportion) above these bases and brings them back.
+    brake_damping_nspm: D_b, damping added to the translation while the operator's force
+    opposes the motion (they mean to slow down), N·s/m (0..2000, 0 = off); brake_power_w: the
+    opposing power F·v at which all of D_b applies, W (1e-4..10); brake_tau_s: time constant of
+    the brake's level, s (0.004..2), so the damping follows the intent, not each tick's sign.
     """
 
     mass_kg: float = 1.5
@@ -54,6 +58,9 @@ class VirtualDynamicsConfig:
     rot_damping_nmspr: float = 0.25
     rot_hf_damping_nmspr: float = 2.0
     release_tau_s: float = 0.05
+    brake_damping_nspm: float = 150.0
+    brake_power_w: float = 0.02
+    brake_tau_s: float = 0.15
 
     def __post_init__(self) -> None:
         _check_range("VirtualDynamicsConfig.mass_kg", self.mass_kg, 0.5, 50.0, "kg")
@@ -70,6 +77,15 @@ class VirtualDynamicsConfig:
             "N·m·s/rad",
         )
         _check_range("VirtualDynamicsConfig.release_tau_s", self.release_tau_s, 0.005, 5.0, "s")
+        _check_range(
+            "VirtualDynamicsConfig.brake_damping_nspm",
+            self.brake_damping_nspm,
+            0.0,
+            2000.0,
+            "N·s/m",
+        )
+        _check_range("VirtualDynamicsConfig.brake_power_w", self.brake_power_w, 1e-4, 10.0, "W")
+        _check_range("VirtualDynamicsConfig.brake_tau_s", self.brake_tau_s, 0.004, 2.0, "s")
         _check_range("VirtualDynamicsConfig.inertia_kgm2", self.inertia_kgm2, 0.001, 5.0, "kg·m²")
         _check_range(
             "VirtualDynamicsConfig.rot_damping_nmspr",

@@ -87,6 +87,46 @@ def test_a_steady_pull_reaches_the_damper_speed_and_a_release_stops_the_arm() ->
     assert coast < 0.2 * 0.05 + 0.002  # ~ v·τ_release, far less than v·M/D = 30 mm
 
 
+def test_the_brake_damps_a_deceleration_and_leaves_a_pull_alone() -> None:
+    """The operator's force opposing the motion (F·v < 0) adds D_b (brake_damping_nspm): the
+    tool slows down sooner than with the plain mass-damper; a pull along the motion is rendered
+    bit for bit as without the brake."""
+    braked = AdmittanceController(_cfg(), T_S_T=np.eye(4))
+    plain = AdmittanceController(_cfg(brake_damping_nspm=0.0), T_S_T=np.eye(4))
+    assert braked.config.dynamics.brake_damping_nspm > 0.0  # on by default
+    pulls = [
+        [float(c.update(k * T, T, _pull(2.5)).v_T[0]) for k in range(750)] for c in (braked, plain)
+    ]
+    assert pulls[0] == pulls[1]  # F·v > 0: no brake
+    speeds = {}
+    for name, ctrl in (("braked", braked), ("plain", plain)):
+        v = [float(ctrl.update(3.0 + k * T, T, _pull(-1.5)).v_T[0]) for k in range(50)]
+        speeds[name] = v
+    # F·v < 0: D + D_b b instead of D (b follows its target within brake_tau_s): slower sooner
+    moving = [(b, p) for b, p in zip(speeds["braked"], speeds["plain"], strict=True) if b > 0.0]
+    assert all(b <= p for b, p in moving)
+    assert speeds["braked"][10] < 0.85 * speeds["plain"][10]
+    stop_braked = next(k for k, v in enumerate(speeds["braked"]) if v <= 0.0)
+    stop_plain = next(k for k, v in enumerate(speeds["plain"]) if v <= 0.0)
+    assert stop_braked < 0.7 * stop_plain  # then the pull back turns it, as the person means
+
+
+def test_the_brake_keeps_the_port_passive() -> None:
+    """Whatever the force does, the rendered mass never gives back more energy than the port put
+    in: Σ F v T >= ½ M v² at every tick (from rest, with the brake switching on and off)."""
+    ctrl = AdmittanceController(_cfg(), T_S_T=np.eye(4))
+    rng = np.random.default_rng(3)
+    band = DeadBandConfig().force_n
+    work, v = 0.0, 0.0
+    for k in range(2000):
+        f = 4.0 * math.sin(2 * math.pi * 1.3 * k * T) + rng.normal(0.0, 1.0)
+        v_next = float(ctrl.update(k * T, T, _pull(f)).v_T[0])
+        e = math.copysign(max(abs(f) - band, 0.0), f)
+        work += e * 0.5 * (v + v_next) * T  # the force the law saw, over the period
+        v = v_next
+        assert work >= 0.5 * 1.5 * v * v - 1e-6
+
+
 def test_locked_axes_and_saturation() -> None:
     cfg = replace(_cfg(), saturation=SaturationConfig(tvel_mps=0.05))
     ctrl = AdmittanceController(cfg, T_S_T=np.eye(4))
@@ -172,6 +212,10 @@ def test_registry_names_and_the_paper_pi_is_todays_cell_pi() -> None:
         (lambda: VirtualDynamicsConfig(rot_damping_nmspr=0.0), r"rot_damping_nmspr=0.0"),
         (lambda: VirtualDynamicsConfig(rot_hf_damping_nmspr=999.0), r"rot_hf_damping_nmspr="),
         (lambda: VirtualDynamicsConfig(release_tau_s=0.0), r"release_tau_s=0.0: allowed"),
+        (lambda: VirtualDynamicsConfig(brake_damping_nspm=-1.0), r"brake_damping_nspm=-1.0: al"),
+        (lambda: VirtualDynamicsConfig(brake_power_w=0.0), r"brake_power_w=0.0: allowed 0.0001"),
+        (lambda: VirtualDynamicsConfig(brake_tau_s=3.0), r"brake_tau_s=3.0: allowed 0.004..2"),
+        (lambda: with_gains(AdmittanceConfig(), brake_tau_s=0.0), r"brake_tau_s=0.0: allowed"),
         (lambda: VirtualDynamicsConfig(mass_kg=math.nan), r"mass_kg=nan: allowed a finite"),
         (lambda: MonitorConfig(enabled=1), r"MonitorConfig.enabled=1: allowed true or false"),  # type: ignore[arg-type]
         (lambda: MonitorConfig(slow_band_hz=(5.0, 3.0)), r"slow_band_hz\[1\]=3.0: allowed 5..60"),

@@ -23,8 +23,9 @@ T = 0.004
 
 
 def _controller(monitor: bool = True, damping: float = 10.0) -> AdmittanceController:
+    """The admittance with the monitor alone adapting it (no deceleration brake)."""
     cfg = AdmittanceConfig(
-        dynamics=VirtualDynamicsConfig(damping_nspm=damping),
+        dynamics=VirtualDynamicsConfig(damping_nspm=damping, brake_damping_nspm=0.0),
         monitor=MonitorConfig(enabled=monitor),
         axes=AxisMask.xy(),
     )

@@ -66,6 +66,15 @@ def test_a_point_reports_every_figure() -> None:
     assert r["spec"]["controller"] == ADAPTIVE_ADMITTANCE
 
 
+def test_a_lightly_damped_grip_with_a_tick_of_delay_stays_off_the_wall() -> None:
+    """K 300 N/m, D 2 N·s/m, a 3 kg hand, +4 ms: without the deceleration brake the grip's mode
+    rings at the corners and its back swing puts the stylus ball on the wall (a protective stop,
+    18 % of the sensed force above 20 Hz); with it, no stop and the chatter bar is met."""
+    r = run_point(PointSpec(ADAPTIVE_ADMITTANCE, 300.0, 2.0, 3.0, extra_delay_ticks=1))
+    assert r["protective_stops"] == 0
+    assert r["chatter_share"] < 0.05
+
+
 def test_the_grid_and_point_specs_are_validated() -> None:
     assert damping_values(300.0) == (2.0, 10.0, 15.0)
     assert damping_values(200.0) == (2.0, 10.0)  # 0.05 K = 10: once
