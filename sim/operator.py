@@ -5,8 +5,10 @@ Three parts, kept apart because they run at different rates and mean different t
 * the voluntary intent: where the person means the tool tip to go (``intent``, a path of
   minimum-jerk segments, Flash & Hogan 1985), plus the grip offset, a small physiological tremor
   (8-12 Hz, ~0.1 mm, from the plant's seeded generator) and the visual steering offset
-  (sim/steering.py: the person watches the stylus and pulls it back onto the path). The target
-  is evaluated once per control period and extrapolated with its velocity inside it;
+  (sim/steering.py: the person watches the stylus and pulls it back onto the path), on the
+  task's own clock (sim/pacing.py: the person slows down while the stylus trails far behind,
+  which only a very soft grip makes it do). The target is evaluated once per control period and
+  extrapolated with its velocity inside it;
 * the intrinsic spring-damper of the arm (sim/hand.py): ``F = K_eff (x0 - x) + D_eff (v0 - v)``,
   evaluated at every physics step from the grip's current position and velocity (the hand's
   passive impedance is a mechanical fact, not a neural command, so it must not be held over the
@@ -33,6 +35,7 @@ from sim.hand import GripActivation, HandImpedance
 from sim.hand_body import HAND_BODY, HandBody
 from sim.kinematics import Tx90Kinematics
 from sim.min_jerk import Hold, Line, Segment, TimedPath, min_jerk
+from sim.pacing import Pacing, PacingParams
 from sim.steering import SteeringParams, VisualSteering
 from sim.workpiece import WORKPIECE, RoundedBlock
 
@@ -40,6 +43,7 @@ FloatArray = npt.NDArray[np.float64]
 
 __all__ = [
     "HandImpedance",
+    "PacingParams",
     "SteeringParams",
     "TaskTimeline",
     "VirtualOperator",
@@ -102,6 +106,7 @@ class VirtualOperator:
         steering: SteeringParams | None = None,
         cocontraction_windows: tuple[tuple[float, float], ...] = (),
         physics_rate: bool = True,
+        pacing: PacingParams | None = None,
     ) -> None:
         if not 0.0 <= tremor_amplitude <= 0.005:
             raise ValueError(f"tremor_amplitude={tremor_amplitude}: allowed 0..0.005 m")
@@ -109,12 +114,16 @@ class VirtualOperator:
             if not b >= a:
                 raise ValueError(f"cocontraction_windows=({a}, {b}): allowed start <= end (s)")
         self.intent = intent
+        # None: the plan's clock (task time = t); else the person's pace (sim/pacing.py)
+        self._pacing = None if pacing is None else Pacing(pacing)
+        # wall times at which the task clock passed trace_end and release_at (None: not yet)
+        self._passed: dict[str, float] = {}
         # False: the original operator of this project (before the stable-loop work): the force
         # is computed once per control period and held over its physics steps (Plant.step).
         self.physics_rate = physics_rate
         self.grip_offset_B: FloatArray = np.asarray(grip_offset_B, dtype=np.float64).copy()
         self.impedance = impedance or HandImpedance()
-        self.timeline = timeline
+        self.plan_timeline = timeline
         self.cocontraction_windows = tuple(cocontraction_windows)
         self._tremor = _Tremor(tremor_amplitude)
         self._activation = GripActivation(self.impedance)
@@ -131,6 +140,30 @@ class VirtualOperator:
         self._p0_f = (0.0, 0.0, 0.0)
         self._v0_f = (0.0, 0.0, 0.0)
         self._support_f = (0.0, 0.0, 0.0)
+
+    @property
+    def timeline(self) -> TaskTimeline | None:
+        """The task's times as they happen (s since the plant's reset): the plan's, shifted by
+        how long the person has waited for the stylus (``slip_s``) when each mark was reached."""
+        plan = self.plan_timeline
+        if plan is None or self._pacing is None:
+            return plan
+        slip = self._pacing.slip_s
+        passed = self._passed
+        return TaskTimeline(
+            grip_at=plan.grip_at,
+            trace_start=passed.get("trace_start", plan.trace_start + slip),
+            trace_end=passed.get("trace_end", plan.trace_end + slip),
+            release_at=passed.get("release_at", plan.release_at + slip),
+        )
+
+    @property
+    def slip_s(self) -> float:
+        """How far the task runs behind its plan, s (0 without pacing)."""
+        return 0.0 if self._pacing is None else self._pacing.slip_s
+
+    def _task_time(self, t: float) -> float:
+        return t if self._pacing is None else self._pacing.task_time(t)
 
     @property
     def hand_mass(self) -> float:
@@ -180,6 +213,9 @@ class VirtualOperator:
         self._gripping = False
         self._activation.reset()
         self._steering.reset()
+        if self._pacing is not None:
+            self._pacing = Pacing(self._pacing.params)
+        self._passed = {}
         self.last_force_B = np.zeros(3)
 
     # --- grip state ---------------------------------------------------------------------------
@@ -195,9 +231,10 @@ class VirtualOperator:
         """Whether the hand holds the handle at time ``t`` (s)."""
         if self._manual is not None:
             return self._manual
-        if self.timeline is None:
+        plan = self.plan_timeline
+        if plan is None:
             return True
-        return self.timeline.grip_at <= t < self.timeline.release_at
+        return plan.grip_at <= t and self._task_time(t) < plan.release_at
 
     def cocontraction(self, t: float) -> float:
         """The co-contraction command at ``t``: 1 inside a window, else 0."""
@@ -206,12 +243,15 @@ class VirtualOperator:
     # --- intent -------------------------------------------------------------------------------
     def intended_tip_B(self, t: float) -> tuple[FloatArray, FloatArray]:
         """Intended tool-tip position (m) and velocity (m/s) at time ``t`` (s), frame B."""
-        return self.intent.sample(t)
+        if self._pacing is None:
+            return self.intent.sample(t)
+        p, v = self.intent.sample(self._pacing.task_time(t))
+        return p, v * self._pacing.rate
 
     def hand_target_B(self, t: float) -> tuple[FloatArray, FloatArray]:
         """Where the hand means to hold the grip point at ``t`` (m, m/s): intent, tremor and
         the current steering offset."""
-        p, v = self.intent.sample(t)
+        p, v = self.intended_tip_B(t)
         return p + self.grip_offset_B + self._tremor.offset(t) + self._steering.offset_B, v
 
     def intended_path(self, t_start: float, t_end: float, dt: float = 0.04) -> FloatArray:
@@ -251,15 +291,40 @@ class VirtualOperator:
         mujoco.mj_objectVelocity(
             model, data, mujoco.mjtObj.mjOBJ_SITE, self._tip_site, self._vel6, 0
         )
-        p_int, v_int = self.intent.sample(t)
+        p_int, v_int = self.intended_tip_B(t)
         self._steering.advance(period, p_int - tip_B, v_int - self._vel6[3:], v_int)
+        tau = t
+        if self._pacing is not None:
+            tau = self._pacing.task_time(t)
+            self._mark_passed(t, tau)
+            lag = p_int - tip_B
+            plan = self.plan_timeline
+            v_tip = self._vel6[3:]
+            speed = math.sqrt(float(v_tip[0] ** 2 + v_tip[1] ** 2 + v_tip[2] ** 2))
+            if (
+                plan is not None
+                and tau + period >= plan.release_at
+                and speed > self._pacing.params.release_speed_mps
+            ):
+                self._pacing.hold(period)  # not while the stylus still moves
+            else:
+                lag_m = math.sqrt(float(lag[0] ** 2 + lag[1] ** 2 + lag[2] ** 2))
+                self._pacing.advance(period, lag_m)
         f = self.last_force_B
         force_n = math.sqrt(float(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]))
-        self._activation.advance(period, force_n, self.cocontraction(t))
+        self._activation.advance(period, force_n, self.cocontraction(tau))
         self._t0 = t
         p0 = p_int + self.grip_offset_B + self._tremor.offset(t) + self._steering.offset_B
         self._p0_f = (float(p0[0]), float(p0[1]), float(p0[2]))
         self._v0_f = (float(v_int[0]), float(v_int[1]), float(v_int[2]))
+
+    def _mark_passed(self, t: float, tau: float) -> None:
+        plan = self.plan_timeline
+        if plan is None:
+            return
+        for name in ("trace_start", "trace_end", "release_at"):
+            if name not in self._passed and tau >= getattr(plan, name):
+                self._passed[name] = t
 
     def apply(self, model: Any, data: Any, t: float) -> FloatArray:
         """Before one physics step at ``t`` (s), with ``data``'s kinematics and velocities
@@ -338,6 +403,8 @@ def paper_task(
     tremor_amplitude: float = 1e-4,
     steering: SteeringParams | None = None,
     corner_lead_s: float = 0.3,
+    pacing: PacingParams | None = None,
+    paced: bool = True,
 ) -> VirtualOperator:
     """The paper's teaching task, times in s since the plant's reset at ``home``.
 
@@ -346,7 +413,9 @@ def paper_task(
     stylus-ball centre ``wall_offset`` outside the wall (2.5 s to 2.5 + ``trace_duration``),
     hold, release 0.5 s later and stay still. The trace is five minimum-jerk moves that stop at
     the end of each corner (humans slow down in corners), durations proportional to length; the
-    hand co-contracts through each corner arc, from ``corner_lead_s`` before it.
+    hand co-contracts through each corner arc, from ``corner_lead_s`` before it. The person
+    paces the task to the stylus (sim/pacing.py: ``pacing``, default PacingParams(); ``paced=False``
+    keeps the plan's clock), so the times of a very soft grip's run come later than planned.
     """
     if not 4.0 <= trace_duration <= 120.0:
         raise ValueError(f"trace_duration={trace_duration}: allowed 4..120 s")
@@ -387,6 +456,7 @@ def paper_task(
         tremor_amplitude=tremor_amplitude,
         steering=steering,
         cocontraction_windows=_corner_windows(trace_start, trace, corner_lead_s),
+        pacing=(pacing or PacingParams()) if paced else None,
     )
 
 
@@ -402,6 +472,7 @@ def original_paper_task(
         trace_duration=trace_duration,
         impedance=hand,
         steering=SteeringParams(gain=0.0),
+        paced=False,
     )
     op.physics_rate = False
     op.cocontraction_windows = ()

@@ -7,8 +7,10 @@ from __future__ import annotations
 
 import asyncio
 import threading
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from cs8c_client.cli.wiring import RunSettings, build_cell
 from cs8c_client.report.loop_quality import TickLog
@@ -40,13 +42,25 @@ class CellRun:
     timeline: dict[str, float] | None
 
 
-def run_cell(settings: RunSettings, seconds: float) -> CellRun:
-    """Run the cell the settings describe for ``seconds`` of its clock (simulated time)."""
+def run_cell(
+    settings: RunSettings,
+    seconds: float,
+    *,
+    until: Callable[[Mapping[str, Any]], float] | None = None,
+) -> CellRun:
+    """Run the cell the settings describe for ``seconds`` of its clock (simulated time); then,
+    with ``until`` (the run's facts -> a clock time, s), on to that time if it is later: a
+    virtual operator who paced the task to the stylus (sim/pacing.py) releases later than
+    planned, and the figures need the whole window after the release."""
 
     async def main() -> CellRun:
         runtime = await build_cell(settings)
         try:
             await runtime.run(seconds)
+            if until is not None:
+                more = until(runtime.run_facts()) - seconds
+                if more > 0.5 * PERIOD_S:
+                    await runtime.run(more)
         finally:
             await runtime.close()
         cell = runtime.cell

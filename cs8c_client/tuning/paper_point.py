@@ -12,6 +12,7 @@ Pure data in, plain dict out, so points run in any executor (process pool, Dask)
 from __future__ import annotations
 
 import tempfile
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -90,7 +91,9 @@ def run_point(spec: PointSpec) -> dict[str, Any]:
     """Run one point; its figures (see the module docstring) and its spec."""
     release_at = TRACE_START_S + spec.trace_s + RELEASE_AFTER_TRACE_S
     with tempfile.TemporaryDirectory(prefix="stability-point-") as tmp:
-        run = run_cell(spec.settings(Path(tmp)), release_at + DRIFT_WINDOW_S + 0.1)
+        run = run_cell(
+            spec.settings(Path(tmp)), release_at + DRIFT_WINDOW_S + 0.1, until=_after_drift
+        )
         kept = _kept_points(run)
     out: dict[str, Any] = {"spec": asdict(spec), "protective_stops": run.protective_stops}
     out.update(
@@ -104,6 +107,13 @@ def run_point(spec: PointSpec) -> dict[str, Any]:
     )
     out["kept_points"] = kept
     return out
+
+
+def _after_drift(facts: Mapping[str, Any]) -> float:
+    """The end of the drift window after the release as it happened (a paced operator's
+    release comes later than planned)."""
+    timeline = facts.get("timeline")
+    return 0.0 if timeline is None else float(timeline["release_at"]) + DRIFT_WINDOW_S + 0.1
 
 
 def _kept_points(run: CellRun) -> dict[str, int] | None:

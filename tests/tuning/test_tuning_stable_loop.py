@@ -75,6 +75,16 @@ def test_a_lightly_damped_grip_with_a_tick_of_delay_stays_off_the_wall() -> None
     assert r["chatter_share"] < 0.05
 
 
+def test_a_very_soft_grip_is_paced_to_the_stylus_and_stays_off_the_wall() -> None:
+    """K 100 N/m, D 2, a 1.5 kg hand, +4 ms: at the plan's pace the stylus trails 15-20 mm,
+    cuts and overshoots the corners into the wall (eight protective stops); the person who
+    slows down for it (sim/pacing.py) and lets go once it is at rest makes no contact."""
+    r = run_point(PointSpec(ADAPTIVE_ADMITTANCE, 100.0, 2.0, 1.5, extra_delay_ticks=1))
+    assert r["protective_stops"] == 0
+    assert r["chatter_share"] < 0.05
+    assert r["drift_mm"] is not None and r["drift_mm"] < 0.5
+
+
 def test_the_grid_and_point_specs_are_validated() -> None:
     assert damping_values(300.0) == (2.0, 10.0, 15.0)
     assert damping_values(200.0) == (2.0, 10.0)  # 0.05 K = 10: once
