@@ -88,10 +88,12 @@ CASES: list[tuple[str, str, Fault, str]] = [
     ("saturate", "rdt", Saturate(axis="Fz", duration=0.2), "stop: transducer saturation"),
     ("status_bits", "tcp", StatusBits(bits="ANALOG_BOARD_ERROR", duration=0.2), "stop: unhealthy"),
     ("threshold_trip", "tcp", ThresholdTrip(), "none"),
-    # 4 N/s sideways for 0.5 s (of the box's wall clock), below the stop limit: read as the
-    # hand's pull and followed (a stronger drift drives the tool into the workpiece, and how
-    # far depends on how many simulated ticks a wall-clock second holds).
-    ("drift", "rdt", Drift(per_s=(4.0, 0, 0, 0, 0, 0), duration=0.5), "none"),
+    # 4 N/s along the wall (y_S is -y_B, the first side's direction) for 0.5 s of the box's
+    # wall clock, below the stop limit: read as the hand's pull and followed. Along the wall,
+    # because how far the tool drifts depends on how many simulated ticks a wall-clock second
+    # holds (the machine's load): across it (x_S), the swing back when the drift ends put the
+    # stylus on the wall under load, and a drift along +z_S drives it into the workpiece.
+    ("drift", "rdt", Drift(per_s=(0, 4.0, 0, 0, 0, 0), duration=0.5), "none"),
     (
         "noise_burst",
         "tcp",
