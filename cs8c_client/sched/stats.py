@@ -54,9 +54,11 @@ class TimingRing:
         self._window = window
         self._next = 0
         self._filled = 0
+        self._count = 0
         self._max = -math.inf
 
     def record(self, value: float) -> None:
+        self._count += 1
         self._buf[self._next] = value
         self._next += 1
         if self._next == self._window:
@@ -64,6 +66,11 @@ class TimingRing:
         if self._filled < self._window:
             self._filled += 1
         self._max = max(self._max, value)
+
+    @property
+    def count(self) -> int:
+        """Samples recorded (all time)."""
+        return self._count
 
     def values(self) -> list[float]:
         """The window's samples, oldest first."""
@@ -102,6 +109,7 @@ class SchedSnapshot:
     overruns: ticks whose compute ended after the next deadline. skipped: cycles skipped after
     overruns (VAL3 rule). missed: deadlines lost because the wake-up itself came more than one
     period late. overrun_flag: sticky, like the VAL3 bOverrun global, until cleared.
+    gc: the garbage collections run between ticks (s; none unless the task collects them).
     """
 
     period: float
@@ -116,6 +124,7 @@ class SchedSnapshot:
     first_deadline: float | None
     last_deadline: float | None
     last_wake: float | None
+    gc: DurationSummary | None = None
 
 
 class SchedStats:
@@ -124,6 +133,7 @@ class SchedStats:
     def __init__(self, window: int = 4096) -> None:
         self.lateness = TimingRing(window)
         self.compute = TimingRing(window)
+        self.gc = TimingRing(min(window, 4096))
         self.ticks = 0
         self.overruns = 0
         self.skipped = 0
@@ -147,4 +157,5 @@ class SchedStats:
             first_deadline=self.first_deadline,
             last_deadline=self.last_deadline,
             last_wake=self.last_wake,
+            gc=self.gc.summary() if self.gc.count else None,
         )

@@ -9,14 +9,20 @@ Rules (tx90-cs8c.md §3.3):
   resumes at the first deadline at or after the tick's end: there are never catch-up bursts.
 - A wake-up that itself comes a period or more late (the machine stalled) runs the tick once, for
   the newest passed deadline; the deadlines passed over are counted as `missed`.
+- `collect_between_ticks`: the garbage collector is switched off for the run and its
+  collections run right after a tick, in the slack before the next deadline, with the
+  collector's own thresholds (a young-generation collection when its count is reached, an
+  older one every tenth): never inside a tick. Their durations are in the statistics (`gc`).
 """
 
 from __future__ import annotations
 
 import asyncio
+import gc
 import inspect
 import logging
 import math
+import time
 from collections.abc import Awaitable, Callable
 from typing import Any, TypeVar
 
@@ -54,6 +60,7 @@ class SyncTask:
         allow_fine_period: bool = False,
         stats_window: int = 4096,
         name: str = "sync",
+        collect_between_ticks: bool = False,
     ) -> None:
         self._period = validate_period(period, allow_fine_period=allow_fine_period)
         self._tick = tick
@@ -63,6 +70,10 @@ class SyncTask:
         self._stopping = False
         self._running = False
         self._offloaded: set[asyncio.Future[Any]] = set()
+        self.collect_between_ticks = collect_between_ticks
+        # Called first in every offloaded job's worker thread (e.g. to leave a real-time
+        # thread's CPU and priority behind: common.realtime.release_thread).
+        self.worker_setup: Callable[[], None] | None = None
 
     def set_tick(self, tick: TickFn) -> None:
         """Replace the tick function (before `run`): the task can exist before what it runs,
@@ -111,7 +122,13 @@ class SyncTask:
         On simulated time the next tick starts only once every offloaded job is done
         (`_settle`): simulated time stands still for it, so a run repeats exactly.
         """
-        fut: asyncio.Future[T] = asyncio.ensure_future(asyncio.to_thread(fn, *args))
+        setup = self.worker_setup
+        job = (
+            asyncio.to_thread(fn, *args)
+            if setup is None
+            else asyncio.to_thread(_after, setup, fn, *args)
+        )
+        fut: asyncio.Future[T] = asyncio.ensure_future(job)
         self._offloaded.add(fut)
         fut.add_done_callback(self._offloaded.discard)
         return fut
@@ -142,9 +159,14 @@ class SyncTask:
         if max_ticks is not None and max_ticks < 0:
             raise ValueError(f"max_ticks={max_ticks}: allowed >= 0")
         self._running = True
+        gc_was_enabled = gc.isenabled()
+        if self.collect_between_ticks:
+            gc.disable()  # collections run between ticks (_collect)
         try:
             await self._loop(duration, max_ticks, start)
         finally:
+            if self.collect_between_ticks and gc_was_enabled:
+                gc.enable()
             self._running = False
             self._stopping = False
             self._clock.close()
@@ -165,6 +187,8 @@ class SyncTask:
         clock.start_grid(t0, period)
         k = 0
         late_wakes = 0
+        collect = self.collect_between_ticks
+        gc_threshold = gc.get_threshold()
         while not self._stopping:
             if (end_k is not None and k >= end_k) or (
                 tick_limit is not None and stats.ticks >= tick_limit
@@ -203,6 +227,8 @@ class SyncTask:
             end = clock.now()
             stats.compute.record(end - wake)
             stats.ticks += 1
+            if collect:
+                _collect(gc_threshold, stats)
             next_deadline = t0 + (k + 1) * period
             if end > next_deadline:
                 # VAL3 overrun: this cycle completed; skip every cycle whose start passed.
@@ -223,6 +249,26 @@ class SyncTask:
                 k = resume
             else:
                 k += 1
+
+
+def _after(setup: Callable[[], None], fn: Callable[..., T], *args: Any) -> T:
+    setup()
+    return fn(*args)
+
+
+def _collect(threshold: tuple[int, ...], stats: SchedStats) -> None:
+    """The collector's own schedule, run by hand between ticks (the counts are the ones it
+    keeps: tracked allocations minus deallocations, then collections of the younger
+    generation)."""
+    count0, count1, count2 = gc.get_count()
+    if count0 < threshold[0]:
+        return
+    generation = 0
+    if count1 >= threshold[1]:
+        generation = 2 if count2 >= threshold[2] else 1
+    t0 = time.perf_counter()
+    gc.collect(generation)
+    stats.gc.record(time.perf_counter() - t0)
 
 
 def _is_log_count(n: int) -> bool:
