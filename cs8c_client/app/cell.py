@@ -62,6 +62,7 @@ from cs8c_client.motion import Cs8cMotion, MotionConfig, MotionMode
 from cs8c_client.motion.arm_model import KinematicModel
 from cs8c_client.pendant.keys import KEY_ENABLE, KEY_ENABLE_FULL
 from cs8c_client.pendant.pendant import Pendant, render_user_page
+from cs8c_client.sched.stages import StageTimes
 from cs8c_client.teach.modes import Action, Mode, ModeMachine, guiding_hint, pendant_hint
 from cs8c_client.teach.recording_dir import find_interrupted
 from cs8c_client.telemetry.record import MODE_CODES
@@ -76,6 +77,12 @@ _NAN3 = (float("nan"),) * 3
 _NAN6 = (float("nan"),) * 6
 _ZERO6 = (0.0,) * 6
 PENDANT_EVERY = 25  # ticks between pendant page refreshes (0.1 s at 4 ms)
+# The tick's stages, timed separately (`Cell.stages`): pendant keys and mode actions, the
+# sensor read, the arm's state and the reading's check, the controller (with the guiding
+# projection and the speed cap), the motion layer (and replay), the recorder and telemetry
+# row (and pendant page), and the arm write (the simulated arm: the plant step, the gauge send).
+STAGES = ("keys", "sensor", "state", "controller", "motion", "telemetry", "arm_write")
+_KEYS, _SENSOR, _STATE, _CONTROLLER, _MOTION, _TELEMETRY, _ARM_WRITE = range(len(STAGES))
 HEALTH_EVERY = 25  # ticks between sensor health snapshots to the sinks (0.1 s at 4 ms)
 
 
@@ -173,6 +180,7 @@ class Cell:
         self.held_ticks = 0
         self.force_to_command_s: collections.deque[float] = collections.deque(maxlen=250_000)
         self._fault_clear_since: float | None = None
+        self.stages = StageTimes(STAGES)
         # A recording a crash cut off is kept as it is; say so before anything is recorded.
         self.interrupted = find_interrupted(config.record_dir)
         for found in self.interrupted:
@@ -214,6 +222,8 @@ class Cell:
 
     # -- the 4 ms tick ---------------------------------------------------------------------
     async def tick(self, now: float, period: float) -> None:
+        stages = self.stages
+        stages.start()
         if self._t0 is None:
             self._t0 = now
         t = self.t = now - self._t0
@@ -228,7 +238,9 @@ class Cell:
             await self._do(self.modes.on_key(key, t), t, now)
         if self.ticks == 1 and self.actions.val3_app is not None:
             await self._do(self.modes.run_program(self.actions.val3_app.name, t), t, now)
+        stages.lap(_KEYS)
         sample = await self._read_sensor(now, t)
+        stages.lap(_SENSOR)
         state = self._state = self.arm.read(now)
         # update
         if self.enabling is not None:
@@ -242,16 +254,20 @@ class Cell:
             self.w_T_last = reading.w_T
         actions = self.actions
         actions.enter_velocity_mode_when_ready()
+        stages.lap(_STATE)
         v_T = await self._update_force_control(reading, sample, now, period, t)
+        stages.lap(_CONTROLLER)
         self.motion.observe(now, state.q)
         if self.modes.mode is Mode.REPLAY:
             actions.replay_tick(t, np.array(state.tip_B))
         actions.poll_library(t)
         q_ref, qd_ref = self.motion.tick(now, period)
+        stages.lap(_MOTION)
         actions.record(t, self.w_T_last)
         self._telemetry(t, sample, reading, v_T, state, health=health)
         if self.ticks % PENDANT_EVERY == 0:
             self._refresh_pendant(t)
+        stages.lap(_TELEMETRY)
         # write
         mode = CommandMode.VELOCITY
         if self.motion.mode is MotionMode.POSITION:
@@ -260,6 +276,8 @@ class Cell:
             self.arm.set_command_mode(mode)
             self._command_mode = mode
         await self.arm.write(now, q_ref, qd_ref)
+        stages.lap(_ARM_WRITE)
+        stages.end()
 
     async def _update_force_control(
         self, reading: Reading, sample: FtSample | None, now: float, period: float, t: float

@@ -45,6 +45,14 @@ def loop_figures(snapshot: SchedSnapshot) -> dict[str, Any]:
         "overruns": snapshot.overruns,
         "skipped": snapshot.skipped,
         "missed": snapshot.missed,
+        # collections run between ticks (--realtime); None when the collector ran by itself
+        "gc_between_ticks": None
+        if snapshot.gc is None
+        else {
+            "count": snapshot.gc.count,
+            "p99_ms": round(snapshot.gc.p99_ms, 4),
+            "max_ms": round(snapshot.gc.max_ms, 4),
+        },
     }
 
 

@@ -21,6 +21,7 @@ import signal
 import sys
 from pathlib import Path
 
+from common.realtime import DEFAULT_PRIORITY, parse_cpus
 from cs8c_client.cli.guiding_flags import add_guiding_arguments, guiding_settings
 from cs8c_client.cli.loop_flags import add_loop_arguments, loop_settings
 from cs8c_client.cli.progress import progress_lines
@@ -155,6 +156,27 @@ def add_run_arguments(p: argparse.ArgumentParser) -> None:
         "of a core, against 0.33 ms at 2.8 %% without)",
     )
     p.add_argument(
+        "--realtime",
+        action="store_true",
+        help="real time where the OS allows it: SCHED_FIFO for the sync task's thread, memory "
+        "locked, the garbage collector only between ticks; what is refused is said in one line "
+        "and the run goes on without it (wall clock only, not with --fast)",
+    )
+    p.add_argument(
+        "--rt-priority",
+        type=int,
+        default=DEFAULT_PRIORITY,
+        metavar="N",
+        help=f"--realtime: the SCHED_FIFO priority (1..99, default {DEFAULT_PRIORITY})",
+    )
+    p.add_argument(
+        "--cpu",
+        default=None,
+        metavar="CPUS",
+        help='--realtime: run the sync task on these CPUs ("1", "0,2", "2-3"; default any); '
+        "teach-demo puts the box and the controller on different CPUs when there are two",
+    )
+    p.add_argument(
         "--pendant",
         choices=("auto", "tty", "lines", "none"),
         default="auto",
@@ -257,6 +279,7 @@ def settings_from_args(args: argparse.Namespace) -> RunSettings:
             f"--dp-tolerance-mm={args.dp_tolerance_mm}: allowed 0.001..100 mm",
         ),
         (0.0 <= args.spin_us <= 1000.0, f"--spin-us={args.spin_us}: allowed 0..1000 µs"),
+        (1 <= args.rt_priority <= 99, f"--rt-priority={args.rt_priority}: allowed 1..99"),
         (args.max_seconds > 0, f"--max-seconds={args.max_seconds}: allowed > 0"),
         (
             args.trace_seconds is None or 4.0 <= args.trace_seconds <= 120.0,
@@ -284,6 +307,7 @@ def settings_from_args(args: argparse.Namespace) -> RunSettings:
         address = NetBoxAddress(args.netbox, args.rdt_port, args.tcp_port, args.http_port)
     elif args.transport in ("tcp", "rdt"):
         raise ValueError(f"--netbox: required with --transport {args.transport} (a box address)")
+    cpus = None if args.cpu is None else parse_cpus(args.cpu, field_name="--cpu")
     return RunSettings(
         record_dir=args.record_dir,
         sensor=args.transport,
@@ -310,6 +334,9 @@ def settings_from_args(args: argparse.Namespace) -> RunSettings:
         library=_library_spec(args.library),
         val3_app=args.val3_app,
         **guiding_settings(args),
+        realtime=args.realtime,
+        rt_priority=args.rt_priority,
+        cpus=cpus,
     )
 
 

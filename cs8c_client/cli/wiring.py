@@ -9,15 +9,20 @@ After the run, `CellRuntime.finish` writes the run folder's files and the run re
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import functools
 import gc
 import json
+import logging
 import math
+import os
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
+from common.realtime import DEFAULT_PRIORITY, RealtimeRequest, RealtimeScope, release_thread
 from cs8c_client.app.cell import Cell
 from cs8c_client.app.config import CellConfig, LibrarySettings
 from cs8c_client.app.enabling import EnablingConfig
@@ -55,6 +60,8 @@ from sim.kinematics import Tx90Kinematics
 from sim.scene_geometry import CellGeometry, load_cell_geometry
 
 __all__ = ["CellRuntime", "RunSettings", "build_cell", "kinematics"]
+
+_log = logging.getLogger("cs8c_client.cli.wiring")
 
 
 @functools.cache
@@ -95,6 +102,10 @@ class RunSettings:
     press enables; wait_guiding / teach_guiding: guiding modes (None: the scenario's);
     workspace_mm: the TCP's box "xmin,xmax,ymin,ymax,zmin,zmax" (mm); sensor_noise_S: the
     simulated sensor's noise (N ×3, N·m ×3).
+    realtime: while the sync task runs on the wall clock, its thread gets SCHED_FIFO at
+    rt_priority, memory is locked, the thread runs on the CPUs `cpus` (None: any) and the
+    garbage collector runs only between ticks (common/realtime.py); what the OS refuses is said
+    in one line and the run goes on without it. Not on simulated time.
     """
 
     record_dir: Path
@@ -146,12 +157,17 @@ class RunSettings:
     teach_guiding: str | None = None
     workspace_mm: str | None = None
     sensor_noise_S: tuple[float, ...] = (0.0,) * 6
+    realtime: bool = False
+    rt_priority: int = DEFAULT_PRIORITY
+    cpus: frozenset[int] | None = None
 
     def __post_init__(self) -> None:
         if self.operator not in OPERATORS:
             raise ValueError(f"operator={self.operator!r}: allowed {', '.join(OPERATORS)}")
         if self.enabling not in ("auto", "on", "off"):
             raise ValueError(f"enabling={self.enabling!r}: allowed auto, on, off")
+        if self.realtime:
+            RealtimeRequest(self.rt_priority, self.cpus)  # names the bad field
 
 
 def _hand(settings: RunSettings) -> Any:
@@ -181,16 +197,45 @@ class CellRuntime:
     foxglove: FoxgloveSink | None = None
     wall_s: float = 0.0
     cpu_s: float = 0.0
+    realtime: dict[str, Any] | None = None  # what --realtime got from the OS (run facts)
 
     async def run(self, seconds: float | None = None) -> SchedSnapshot:
-        """Run until the keys quit, `seconds` of the cell's clock, or `max_seconds`."""
+        """Run until the keys quit, `seconds` of the cell's clock, or `max_seconds`; with
+        `realtime` on the wall clock, in a `RealtimeScope` (restored afterwards)."""
         limit = self.settings.max_seconds if seconds is None else seconds
         wall0, cpu0 = time.monotonic(), time.process_time()
         try:
-            return await self.task.run(max_ticks=round(limit / self.task.period))
+            with self._realtime_scope():
+                return await self.task.run(max_ticks=round(limit / self.task.period))
         finally:
             self.wall_s += time.monotonic() - wall0
             self.cpu_s += time.process_time() - cpu0
+
+    @contextlib.contextmanager
+    def _realtime_scope(self) -> Iterator[None]:
+        s = self.settings
+        if not s.realtime:
+            yield
+            return
+        if s.simulated_time:
+            line = "realtime: not used on simulated time (--fast ticks as fast as it can)"
+            self.realtime = {"realtime": False, "refused": [line]}
+            _log.info("%s", line)
+            yield
+            return
+        cpus_before = (
+            tuple(sorted(os.sched_getaffinity(0))) if hasattr(os, "sched_getaffinity") else None
+        )
+        scope = RealtimeScope(RealtimeRequest(s.rt_priority, s.cpus))
+        with scope as outcome:
+            self.realtime = outcome.as_dict()
+            _log.log(logging.INFO if outcome.realtime else logging.WARNING, "%s", outcome.line())
+            self.task.collect_between_ticks = True
+            self.task.worker_setup = functools.partial(release_thread, cpus_before)
+            try:
+                yield
+            finally:
+                self.task.worker_setup = None
 
     def run_facts(self) -> dict[str, Any]:
         """What the wiring knows about the run, for cell.json."""
@@ -243,7 +288,12 @@ class CellRuntime:
             },
             "dp_tolerances_mm": list(self.scenario.dp_tolerances_mm),
             "drift_window_s": self.scenario.drift_window_s,
-            "process": {"wall_s": round(self.wall_s, 3), "cpu_s": round(self.cpu_s, 3)},
+            "process": {
+                "wall_s": round(self.wall_s, 3),
+                "cpu_s": round(self.cpu_s, 3),
+                "realtime": self.realtime,
+                "stages_us": self.cell.stages.summary_us(),
+            },
             "foxglove": None if self.foxglove is None else self.foxglove.facts(),
         }
 
