@@ -17,6 +17,8 @@ import sys
 from collections.abc import Sequence
 from typing import Any
 
+from common.errors import FieldRangeError
+from common.realtime import DEFAULT_PRIORITY, RealtimeRequest, apply_realtime, parse_cpus
 from netbox_server.config import (
     GAUGE_PORT_DEFAULT,
     HTTP_PORT_DEFAULT,
@@ -32,6 +34,8 @@ from netbox_server.config import (
 from netbox_server.server import BindError, NetBoxServer
 
 PROG = "netbox-server"
+BOX_PRIORITY = DEFAULT_PRIORITY - 10  # below the controller: its tick comes first
+REALTIME_FLAGS = ("realtime", "rt_priority", "cpu")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -67,6 +71,20 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"RDT pacing tick in us on a Linux timerfd ({PACE_US_MIN}..{PACE_US_MAX}): each "
         "tick sends the records due; 0 = asyncio's ms timers (default)",
     )
+    a(
+        "--realtime",
+        action="store_true",
+        default=None,
+        help="SCHED_FIFO (below the controller's), memory locked, where the OS allows it; what "
+        "is refused is said in one line on stderr",
+    )
+    a(
+        "--rt-priority",
+        type=int,
+        default=None,
+        help=f"--realtime priority (1..99, default {BOX_PRIORITY})",
+    )
+    a("--cpu", default=None, help='--realtime: run on these CPUs ("0", "0,2")')
     a("--config", help="TOML file with the same settings (flags override it)")
     a("--log-level", default="INFO", help="logging level for stderr (default INFO)")
     return p
@@ -76,7 +94,7 @@ def config_from_args(args: argparse.Namespace) -> ServerConfig:
     values: dict[str, Any] = {}
     if args.config:
         values.update(load_toml(args.config))
-    skip = {"config", "log_level"}
+    skip = {"config", "log_level", *REALTIME_FLAGS}
     values.update({k: v for k, v in vars(args).items() if v is not None and k not in skip})
     return ServerConfig().with_values(values)
 
@@ -100,6 +118,17 @@ async def _serve(config: ServerConfig) -> None:
             loop.remove_signal_handler(sig)
 
 
+def realtime_request(args: argparse.Namespace) -> RealtimeRequest | None:
+    """The box's --realtime request (None without the flag); FieldRangeError names the flag."""
+    if not args.realtime:
+        return None
+    cpus = None if args.cpu is None else parse_cpus(args.cpu, field_name="--cpu")
+    priority = BOX_PRIORITY if args.rt_priority is None else args.rt_priority
+    if not 1 <= priority <= 99:
+        raise FieldRangeError("--rt-priority", priority, "1..99")
+    return RealtimeRequest(priority, cpus)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -110,8 +139,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     try:
         config = config_from_args(args)
+        request = realtime_request(args)
+        if request is not None:
+            logging.getLogger(PROG).info("%s", apply_realtime(request).line(f"{PROG} realtime"))
         asyncio.run(_serve(config))
-    except (ConfigError, BindError) as e:
+    except (ConfigError, BindError, FieldRangeError) as e:
         print(f"{PROG}: error: {e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
