@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import asyncio
 import json
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -76,6 +77,14 @@ def build_parser() -> argparse.ArgumentParser:
     )
     add_loop_arguments(p)
     p.add_argument(
+        "--realtime",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="real time where the OS allows it (default on; the wall clock only): SCHED_FIFO, "
+        "locked memory and, with two CPUs or more, the box and the controller each on a CPU of "
+        "its own; the table says which mode the controller ran in",
+    )
+    p.add_argument(
         "--video", action="store_true", help="the report also gets an MP4 of the teach and replay"
     )
     p.add_argument(
@@ -89,6 +98,40 @@ def build_parser() -> argparse.ArgumentParser:
         help="give up if the controller has not finished by then (s)",
     )
     return p
+
+
+def realtime_cpus() -> tuple[str, str] | None:
+    """(box CPU, controller CPU) when this process may use two CPUs or more, else None."""
+    getter = getattr(os, "sched_getaffinity", None)
+    cpus = sorted(getter(0)) if getter is not None else []
+    if len(cpus) < 2:
+        return None
+    return str(cpus[0]), str(cpus[-1])
+
+
+def realtime_argv(args: argparse.Namespace) -> tuple[list[str], list[str]]:
+    """The --realtime flags of (the box, the controller): none with --no-realtime or --fast."""
+    if not args.realtime or args.fast:
+        return [], []
+    box, client = ["--realtime"], ["--realtime"]
+    cpus = realtime_cpus()
+    if cpus is not None:
+        box += ["--cpu", cpus[0]]
+        client += ["--cpu", cpus[1]]
+    return box, client
+
+
+def realtime_mode(run: dict[str, Any]) -> str:
+    """Which mode the controller ran in, from run.json's process facts."""
+    rt = (run.get("process") or {}).get("realtime")
+    if not rt:
+        return "off"
+    if not rt.get("realtime"):
+        return "refused: " + "; ".join(rt.get("refused") or ["?"])
+    text = f"SCHED_FIFO {rt.get('priority')}, CPU {','.join(map(str, rt.get('cpus') or []))}"
+    if rt.get("refused"):
+        text += " (refused: " + "; ".join(rt["refused"]) + ")"
+    return text
 
 
 def box_pacing(args: argparse.Namespace) -> list[str]:
@@ -223,12 +266,15 @@ async def _run_demo(args: argparse.Namespace, out: Path, view: ProgressView) -> 
     relays: list[asyncio.Task[None]] = []
     client_args = ["run", "--transport", args.transport, "--operator", args.operator]
     box = None
+    box_rt, client_rt = realtime_argv(args)
+    if args.transport == "plant":
+        client_rt = [f for f in client_rt if f == "--realtime"]  # one process: any CPU
     if args.transport != "plant":
         view.stage("box", "starting netbox-server (the emulated Net F/T box)")
         try:
             box, addr = await start_netbox(
                 ["--host", "127.0.0.1", *EPHEMERAL_PORT_ARGS, "--source", "gauge",
-                 *box_pacing(args)],
+                 *box_pacing(args), *box_rt],
                 nice=10,
                 stderr=pipe,
             )  # fmt: skip
@@ -247,7 +293,7 @@ async def _run_demo(args: argparse.Namespace, out: Path, view: ProgressView) -> 
         ]  # fmt: skip
     view.stage("client", "starting cs8c-client run (the emulated CS8C)")
     client_args += ["--record-dir", str(out), "--seed", str(args.seed), *loop_argv(args)]
-    client_args += ["--library", str(out / LIBRARY_FILE)]
+    client_args += ["--library", str(out / LIBRARY_FILE), *client_rt]
     if args.config is not None:
         client_args += ["--config", str(args.config)]
     if args.fast:
@@ -292,6 +338,7 @@ async def _run_demo(args: argparse.Namespace, out: Path, view: ProgressView) -> 
         failures.append(str(run["failed"]))
     summary = summarize(run)
     summary["library_entries"] = _library_entries(out)
+    summary["realtime"] = "off (--fast: simulated time)" if args.fast else realtime_mode(run)
     if not summary.get("samples"):
         failures.append("nothing was recorded")
     missing = [k for k in SUMMARY_KEYS if summary.get(k) is None]
@@ -300,6 +347,7 @@ async def _run_demo(args: argparse.Namespace, out: Path, view: ProgressView) -> 
     summary["failed"] = "; ".join(failures) if failures else None
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
     print("\n".join(format_table(summary)))
+    print(f"teach-demo: real time: {summary['realtime']}")
     for entry in summary["library_entries"]:
         print(f"teach-demo: the teach is {entry} in the library {out / LIBRARY_FILE}")
     print(f"teach-demo: wrote {out / 'summary.json'}")
