@@ -3,10 +3,15 @@ at a 4 ms period (the CS8C's) and at 1 ms (the research option), over RDT and TC
 
 Prints, per run: sync-task lateness p50/p99/max, missed periods and overruns, compute per tick
 p99 (target <= 0.5 ms), force-to-command latency p99 (reading received -> velocity command;
-target <= 1 ms with RDT) and the CPU of each process (% of one core).
+target <= 1 ms with RDT), the CPU of each process (% of one core), the per-stage breakdown of
+the tick (p50/p99 µs: keys, sensor read, state, controller, motion, telemetry, arm write =
+plant step + gauge send) and, with --realtime, what the OS granted.
+
+--realtime on|off|both: the controller and the box with `--realtime` (as teach-demo runs them:
+box on the first CPU, controller on the last); `both` interleaves the two per configuration.
 
     PYTHONPATH=. .venv/bin/python bench/bench_fullstack.py [--seconds 60] [--periods 0.004,0.001]
-        [--transports rdt,tcp]
+        [--transports rdt,tcp] [--realtime both]
 """
 
 from __future__ import annotations
@@ -15,6 +20,7 @@ import argparse
 import asyncio
 import contextlib
 import json
+import os
 import tempfile
 import time
 from pathlib import Path
@@ -37,17 +43,30 @@ def _cpu_s(pid: int) -> float:
     return float(t.user + t.system)
 
 
-async def one_run(period: float, transport: str, seconds: float) -> dict[str, Any]:
+def _realtime_flags(realtime: bool) -> tuple[list[str], list[str]]:
+    """(box, client) flags, as teach-demo passes them."""
+    if not realtime:
+        return [], []
+    cpus = sorted(os.sched_getaffinity(0))
+    if len(cpus) < 2:
+        return ["--realtime"], ["--realtime"]
+    return ["--realtime", "--cpu", str(cpus[0])], ["--realtime", "--cpu", str(cpus[-1])]
+
+
+async def one_run(
+    period: float, transport: str, seconds: float, realtime: bool = False
+) -> dict[str, Any]:
     # As teach-demo does: the box at nice 10, and RDT paced on a 250 µs timer.
     pacing = ["--pace-us", "250"] if transport == "rdt" else []
-    box, addr = await start_netbox([*BOX_ARGS, *pacing], nice=10)
+    box_rt, client_rt = _realtime_flags(realtime)
+    box, addr = await start_netbox([*BOX_ARGS, *pacing, *box_rt], nice=10)
     out = Path(tempfile.mkdtemp(prefix="bench_fullstack_"))
     args = [
         "run", "--netbox", addr.host, "--transport", transport,
         "--rdt-port", str(addr.rdt_port), "--tcp-port", str(addr.tcp_port),
         "--http-port", str(addr.http_port), "--gauge-port", str(addr.gauge_port),
         "--period", str(period), "--keys", "0.1:F1,2.2:F2", "--max-seconds", str(seconds),
-        "--record-dir", str(out),
+        "--record-dir", str(out), "--no-report", *client_rt,
     ]  # fmt: skip
     if period < 0.004:
         args.append("--fine-period")
@@ -70,9 +89,13 @@ async def one_run(period: float, transport: str, seconds: float) -> dict[str, An
     await stop_process(box)
     run = json.loads((out / "run.json").read_text())
     loop = run["loop"]
+    process = run["process"]
+    stages = process.get("stages_us") or {}
+    rt = process.get("realtime")
     return {
         "period_ms": period * 1e3,
         "transport": transport,
+        "realtime": "off" if not rt else ("FIFO" if rt.get("realtime") else "refused"),
         "ticks": loop["ticks"],
         "late_p50_ms": loop["p50_ms"],
         "late_p99_ms": loop["p99_ms"],
@@ -85,19 +108,30 @@ async def one_run(period: float, transport: str, seconds: float) -> dict[str, An
         "client_cpu_total_pct": round(100.0 * client_cpu / wall, 1),
         "box_cpu_pct": round(100.0 * box_cpu / wall, 1),
         "stops": run["protective_stops"],
+        "stages_p50_p99_us": {k: [v["p50_us"], v["p99_us"]] for k, v in stages.items()},
+        "realtime_detail": rt,
     }
 
 
 async def main_async(ns: argparse.Namespace) -> None:
     periods = [float(p) for p in ns.periods.split(",")]
     transports = ns.transports.split(",")
+    modes = {"off": [False], "on": [True], "both": [False, True]}[ns.realtime]
     rows = []
     for period in periods:
         for transport in transports:
-            row = await one_run(period, transport, ns.seconds)
-            rows.append(row)
-            print(json.dumps(row), flush=True)
-    cols = list(rows[0])
+            for realtime in modes:
+                row = await one_run(period, transport, ns.seconds, realtime)
+                rows.append(row)
+                print(json.dumps(row), flush=True)
+    print("\nper-stage compute, p50 / p99 µs:")
+    for r in rows:
+        parts = [f"{k} {a:.0f}/{b:.0f}" for k, (a, b) in r["stages_p50_p99_us"].items()]
+        print(
+            f"{r['transport']} @ {r['period_ms']:g} ms, realtime {r['realtime']}: "
+            + ", ".join(parts)
+        )
+    cols = [c for c in rows[0] if c not in ("stages_p50_p99_us", "realtime_detail")]
     print()
     print(" ".join(f"{c:>14}" for c in cols))
     for r in rows:
@@ -107,7 +141,8 @@ async def main_async(ns: argparse.Namespace) -> None:
         ratio = r["compute_p99_ms"] / 0.5
         f2c = "-" if r["f2c_p99_ms"] is None else f"{r['f2c_p99_ms'] / 1.0:.2f}"
         print(
-            f"{r['transport']} @ {r['period_ms']:g} ms: compute p99 / target = {ratio:.2f}, "
+            f"{r['transport']} @ {r['period_ms']:g} ms, realtime {r['realtime']}: "
+            f"compute p99 / target = {ratio:.2f}, "
             f"f2c p99 / target = {f2c}, lateness p99 / target = {r['late_p99_ms'] / 0.15:.2f}"
         )
 
@@ -117,6 +152,7 @@ def main() -> None:
     p.add_argument("--seconds", type=float, default=60.0)
     p.add_argument("--periods", default="0.004,0.001")
     p.add_argument("--transports", default="rdt,tcp")
+    p.add_argument("--realtime", choices=("off", "on", "both"), default="off")
     asyncio.run(main_async(p.parse_args()))
 
 
