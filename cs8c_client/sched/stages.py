@@ -3,23 +3,30 @@
 The tick calls `start()` once, `lap(stage)` at the end of each stage (the time since the
 previous lap goes to that stage; a stage may be lapped more than once per tick: its laps add
 up) and `end()` last, which files the tick's per-stage sums. Timing is the process's
-`time.perf_counter` (the machine's compute, also on simulated time). A lap costs a clock read
-and an add, so the breakdown can stay on in every run.
+`time.perf_counter` (the machine's compute, also on simulated time).
+
+Cheap enough to stay on in every run: a lap is a clock read and an add into this tick's row of
+one preallocated flat buffer (`window` ticks × stages), `end()` moves to the next row; nothing
+is allocated per tick. Percentiles and maxima are computed from the window when asked.
 """
 
 from __future__ import annotations
 
+import math
 import time
+from array import array
 from collections.abc import Callable, Sequence
 from typing import Any
-
-from cs8c_client.sched.stats import TimingRing
 
 __all__ = ["StageTimes"]
 
 
+def _nearest_rank(sorted_values: list[float], q: float) -> float:
+    return sorted_values[max(1, math.ceil(q * len(sorted_values))) - 1]
+
+
 class StageTimes:
-    """Per-stage compute of the ticks of the last `window` ticks (s)."""
+    """Per-stage compute of the last `window` ticks (s)."""
 
     def __init__(
         self,
@@ -29,9 +36,14 @@ class StageTimes:
     ) -> None:
         if not names or len(set(names)) != len(names):
             raise ValueError(f"names={list(names)}: allowed distinct stage names, at least one")
+        if window < 1:
+            raise ValueError(f"window={window}: allowed 1 or more ticks")
         self.names = tuple(names)
-        self._rings = [TimingRing(window) for _ in names]
-        self._acc = [0.0] * len(names)
+        self._n = len(self.names)
+        self._window = window
+        # one row more than the window: the row being filled is never one of the window's
+        self._buf = array("d", bytes(8 * (window + 1) * self._n))
+        self._row = 0  # offset of this tick's row in _buf
         self._clock = clock
         self._t = 0.0
         self.ticks = 0
@@ -42,28 +54,34 @@ class StageTimes:
     def lap(self, stage: int) -> None:
         """The time since the previous lap (or `start`) goes to `stage` (an index of names)."""
         t = self._clock()
-        self._acc[stage] += t - self._t
+        self._buf[self._row + stage] += t - self._t
         self._t = t
 
     def end(self) -> None:
-        """File this tick's per-stage sums."""
-        acc = self._acc
-        for i, ring in enumerate(self._rings):
-            ring.record(acc[i])
-            acc[i] = 0.0
+        """File this tick's per-stage sums; the next tick's row starts at zero."""
         self.ticks += 1
+        row = self._row + self._n
+        if row >= len(self._buf):
+            row = 0
+        self._row = row
+        buf, n = self._buf, self._n
+        for i in range(row, row + n):
+            buf[i] = 0.0
 
     def summary_us(self) -> dict[str, dict[str, Any]]:
-        """Per stage: p50, p99, mean and all-time max (µs) over the window."""
+        """Per stage: p50, p99, mean and max (µs) over the ticks of the window."""
+        n, rows = self._n, self._window + 1
+        cur = self._row // n  # this tick's row: not filed yet
+        filed = range(self.ticks) if self.ticks < rows else [r for r in range(rows) if r != cur]
         out: dict[str, dict[str, Any]] = {}
-        for name, ring in zip(self.names, self._rings, strict=True):
-            s = ring.summary()
-            if s.count == 0:
-                continue
+        if not filed:
+            return out
+        for i, name in enumerate(self.names):
+            data = sorted(self._buf[r * n + i] for r in filed)
             out[name] = {
-                "p50_us": round(s.p50 * 1e6, 1),
-                "p99_us": round(s.p99 * 1e6, 1),
-                "mean_us": round(s.mean * 1e6, 1),
-                "max_us": round(s.max * 1e6, 1),
+                "p50_us": round(_nearest_rank(data, 0.50) * 1e6, 1),
+                "p99_us": round(_nearest_rank(data, 0.99) * 1e6, 1),
+                "mean_us": round(math.fsum(data) / len(data) * 1e6, 1),
+                "max_us": round(data[-1] * 1e6, 1),
             }
         return out

@@ -89,3 +89,19 @@ def test_laps_go_to_their_stage_and_add_up_within_a_tick() -> None:
 def test_stage_names_must_be_distinct() -> None:
     with pytest.raises(ValueError, match="distinct"):
         StageTimes(("a", "a"))
+
+
+def test_the_window_keeps_the_newest_ticks_and_a_partial_tick_is_not_filed() -> None:
+    now = [0.0]
+    st = StageTimes(("a",), window=3, clock=lambda: now[0])
+    for d in (1.0, 2.0, 3.0, 4.0, 5.0):  # µs
+        st.start()
+        now[0] += d * 1e-6
+        st.lap(0)
+        st.end()
+    st.start()
+    now[0] += 100e-6
+    st.lap(0)  # a tick in progress: not in the figures
+    s = st.summary_us()["a"]
+    assert (s["p50_us"], s["max_us"], s["mean_us"]) == pytest.approx((4.0, 5.0, 4.0))
+    assert StageTimes(("a",)).summary_us() == {}
