@@ -221,6 +221,25 @@ class Calibration:
         """int32 counts -> wrench [Fx, Fy, Fz, Tx, Ty, Tz] in N, N·m (sensor frame)."""
         return self.counts_to_units(counts) * self.unit_si
 
+    def si_factors_f(self) -> tuple[list[float], list[float]]:
+        """(counts per unit, SI per unit) per axis as Python floats, for the list forms below."""
+        return self.counts_per_unit.tolist(), self.unit_si.tolist()
+
+    @staticmethod
+    def si_to_counts_f(w_si: list[float], factors: tuple[list[float], list[float]]) -> list[int]:
+        """`si_to_counts` on Python floats (the same IEEE operations: w / unit_si * cpu, then
+        rounded and clamped to int32); `factors` from `si_factors_f`."""
+        cpu, usi = factors
+        return clamp_round_f(
+            [w / u * c for w, u, c in zip(w_si, usi, cpu, strict=True)], _INT32_MIN, _INT32_MAX
+        )
+
+    @staticmethod
+    def counts_to_si_f(counts: list[int], factors: tuple[list[float], list[float]]) -> list[float]:
+        """`counts_to_si` on Python numbers: counts / cpu * unit_si, the same IEEE operations."""
+        cpu, usi = factors
+        return [float(n) / c * u for n, c, u in zip(counts, cpu, usi, strict=True)]
+
     def si_to_counts(self, w_si: Sequence[float] | FloatArray) -> Six:
         """Wrench in N, N·m -> int32 counts (rounded, clamped to int32)."""
         return self.units_to_counts(np.asarray(w_si, dtype=np.float64) / self.unit_si)
@@ -291,8 +310,24 @@ def _fit_u32(cpu: float) -> tuple[int, float]:
 
 
 def _clamp_round(x: FloatArray, lo: int, hi: int) -> Six:
-    y = np.clip(np.rint(np.nan_to_num(x, nan=0.0, posinf=hi, neginf=lo)), lo, hi)
-    return _six_int(int(v) for v in y)
+    """NaN -> 0, else rounded half to even (as np.rint) and clamped to lo..hi, ±inf included.
+    On Python floats: six values cost less so than numpy's nan_to_num, rint and clip."""
+    return _six_int(clamp_round_f(np.asarray(x, dtype=np.float64).tolist(), lo, hi))
+
+
+def clamp_round_f(values: list[float], lo: int, hi: int) -> list[int]:
+    """`_clamp_round` of a list of floats (lo, hi: integers, so round() stays inside them)."""
+    out: list[int] = []
+    for v in values:
+        if v >= hi:
+            out.append(hi)
+        elif v <= lo:
+            out.append(lo)
+        elif v > lo:
+            out.append(round(v))  # half to even, like np.rint
+        else:  # NaN: every comparison is false
+            out.append(0)
+    return out
 
 
 def _six_int(values: object) -> Six:

@@ -107,7 +107,9 @@ class PlantForceSensor:
         self._plant = plant
         self._cal = calibration
         self._rating_si = np.asarray(calibration.max_rating, dtype=np.float64) * calibration.unit_si
-        self._bias_counts = np.zeros(6, dtype=np.int64)
+        self._rating_si_f: list[float] = self._rating_si.tolist()
+        self._factors = calibration.si_factors_f()
+        self._bias_f = [0] * 6
         self._sample: FtSample | None = None
         self._state = SensorState.STOPPED
         self._received = 0
@@ -137,15 +139,20 @@ class PlantForceSensor:
             self._state = SensorState.CONNECTING
             return self._sample
         self._state = SensorState.STREAMING
-        w_S = self._delayed(np.asarray(self._plant.sensor_wrench_S(), dtype=np.float64))
+        # On Python floats: the same IEEE operations as the Calibration's array forms, without
+        # a dozen numpy temporaries per tick (tests/hardware/test_plant_sensor_lists.py).
+        w: list[float] = self._delayed(
+            np.asarray(self._plant.sensor_wrench_S(), dtype=np.float64)
+        ).tolist()
         if self._noisy:
-            w_S = w_S + self._draw_noise()
-        raw = np.asarray(self._cal.si_to_counts(w_S), dtype=np.int64)
-        counts = raw - self._bias_counts
-        status = ERROR | SATURATION if bool((np.abs(w_S) > self._rating_si).any()) else 0
+            w = [a + b for a, b in zip(w, self._draw_noise().tolist(), strict=True)]
+        raw = Calibration.si_to_counts_f(w, self._factors)
+        counts = tuple([c - b for c, b in zip(raw, self._bias_f, strict=True)])
+        saturated = any(abs(a) > r for a, r in zip(w, self._rating_si_f, strict=True))
+        status = ERROR | SATURATION if saturated else 0
         sample = FtSample(
-            w_S=self._cal.counts_to_si(tuple(int(c) for c in counts)),
-            counts=tuple(int(c) for c in counts),  # type: ignore[arg-type]
+            w_S=np.array(Calibration.counts_to_si_f(list(counts), self._factors)),
+            counts=counts,  # type: ignore[arg-type]
             rdt_sequence=None,
             ft_sequence=None,
             status=status,
@@ -181,7 +188,7 @@ class PlantForceSensor:
         software bias does."""
         seq = [*self._line, np.asarray(self._plant.sensor_wrench_S(), dtype=np.float64)]
         w_S = seq[max(0, len(seq) - 1 - self.extra_delay_ticks)]
-        self._bias_counts = np.asarray(self._cal.si_to_counts(w_S), dtype=np.int64)
+        self._bias_f = list(self._cal.si_to_counts(w_S))
 
     async def stop(self) -> None:
         self._state = SensorState.STOPPED
