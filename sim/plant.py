@@ -217,7 +217,7 @@ class Plant:
 
     def _check_warnings(self) -> None:
         counts = self._data.warning.number
-        if counts.any():
+        if np.count_nonzero(counts):  # a C call: ndarray.any() goes through Python
             names = [mujoco.mjtWarning(i).name for i in np.flatnonzero(counts)]
             raise MujocoWarningError(
                 f"MuJoCo warning {', '.join(names)} at t={self._data.time:.4f} s"

@@ -19,6 +19,7 @@ so the plant never servoes past a limit whatever it is told; ``limit_hits`` coun
 
 from __future__ import annotations
 
+import math
 from typing import Literal
 
 import numpy as np
@@ -95,12 +96,12 @@ class JointServoSetpoints:
         """Reference for the next period: ``q_ref`` (rad), ``qd_ref`` (rad/s), arrays of 6."""
         if q_ref is not None:
             q = np.asarray(q_ref, dtype=np.float64)
-            if q.shape != (6,) or not np.all(np.isfinite(q)):
+            if q.shape != (6,) or not all(map(math.isfinite, q.tolist())):
                 raise ValueError(f"q_ref={q_ref!r}: allowed 6 finite joint angles (rad)")
             self._q_ref = q.copy()
         if qd_ref is not None:
             qd = np.asarray(qd_ref, dtype=np.float64)
-            if qd.shape != (6,) or not np.all(np.isfinite(qd)):
+            if qd.shape != (6,) or not all(map(math.isfinite, qd.tolist())):
                 raise ValueError(f"qd_ref={qd_ref!r}: allowed 6 finite joint speeds (rad/s)")
             self._qd_ref = qd.copy()
             self._qd_fresh = True
@@ -130,7 +131,8 @@ class JointServoSetpoints:
             q_end = q_end_raw
         ramp_rate = (q_end - q0) / self._period
         if qd_cmd is None and qd_fresh and not clamped and self._qd_ref is not None:
-            qd_ff = np.clip(self._qd_ref, -self._qd_max, self._qd_max)
+            # np.clip, without its Python-level dispatch (the same minimum of a maximum)
+            qd_ff = np.minimum(np.maximum(self._qd_ref, -self._qd_max), self._qd_max)
         else:
             qd_ff = ramp_rate
         targets = q0 + self._fractions * (q_end - q0)

@@ -254,7 +254,7 @@ class Cs8cMotion:
     # -- settling --------------------------------------------------------------------------
     def observe(self, now: float, q_measured: FloatArray) -> None:
         """Feed measured joints (rad) for `is_settled` (every joint within tol for settle_time)."""
-        err = float(np.max(np.abs(np.asarray(q_measured) - self._q_cmd)))
+        err = float(np.abs(np.asarray(q_measured) - self._q_cmd).max())  # the method: no dispatch
         if err < self.cfg.settle_tol_rad:
             if self._settled_since is None:
                 self._settled_since = now
