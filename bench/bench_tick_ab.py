@@ -4,7 +4,9 @@ Each round runs, in a child process per checkout, `--seconds` of the paper task 
 time (the in-process cell with the plant sensor) and times every `Cell.tick` with the thread's
 CPU clock (`time.thread_time_ns`), which a shared machine disturbs far less than the wall clock.
 Rounds alternate A, B, A, B, … so both see the same load; the table gives the median and the
-minimum over the rounds of each checkout's per-tick p50 and p99, and the ratios B/A.
+minimum over the rounds of each checkout's per-tick p50 and p99, and the ratios B/A; and the
+whole run's speed in simulated time (`x real`: cell seconds per wall second of `run`, the figure
+a sweep of the in-process cell sees; the issue's bar is >= 50x).
 
     .venv/bin/python bench/bench_tick_ab.py --a /path/to/old/checkout --b . --rounds 6
 
@@ -46,10 +48,13 @@ async def main(seconds):
             task.set_tick(timed)
         else:
             task._tick = timed
+        w0 = time.perf_counter()
         await sim.run(seconds)
+        wall = time.perf_counter() - w0
         cpu = sorted(cpu[50:])
         pick = lambda q: cpu[max(0, int(q * len(cpu)) - 1)] / 1e3
-        print(json.dumps({"ticks": len(cpu), "p50_us": pick(0.5), "p99_us": pick(0.99)}))
+        print(json.dumps({"ticks": len(cpu), "p50_us": pick(0.5), "p99_us": pick(0.99),
+                          "x_real": seconds / wall}))
 
 asyncio.run(main(float(sys.argv[2])))
 """
@@ -80,16 +85,19 @@ def main() -> None:
         runs["B"].append(run_once(args.b.resolve(), args.seconds))
     print(
         f"{'':3s} {'p50 median':>11s} {'p50 min':>8s} {'p99 median':>11s} {'p99 min':>8s}  (µs CPU)"
+        f" {'x real median':>14s} {'x real max':>11s}"
     )
     med: dict[str, dict[str, float]] = {}
     for name, rs in runs.items():
-        med[name] = {k: statistics.median(r[k] for r in rs) for k in ("p50_us", "p99_us")}
+        keys = ("p50_us", "p99_us", "x_real")
+        med[name] = {k: statistics.median(r[k] for r in rs) for k in keys}
         print(
             f"{name:3s} {med[name]['p50_us']:11.1f} {min(r['p50_us'] for r in rs):8.1f}"
             f" {med[name]['p99_us']:11.1f} {min(r['p99_us'] for r in rs):8.1f}"
+            f"        {med[name]['x_real']:14.1f} {max(r['x_real'] for r in rs):11.1f}"
         )
-    for k in ("p50_us", "p99_us"):
-        print(f"B/A {k[:3]}: {med['B'][k] / med['A'][k]:.3f}")
+    for k in ("p50_us", "p99_us", "x_real"):
+        print(f"B/A {k.removesuffix('_us')}: {med['B'][k] / med['A'][k]:.3f}")
 
 
 if __name__ == "__main__":
