@@ -109,6 +109,9 @@ class VirtualOperator:
             if not b >= a:
                 raise ValueError(f"cocontraction_windows=({a}, {b}): allowed start <= end (s)")
         self.intent = intent
+        self._intent_t = math.nan  # the intent sample's cache (`_intent_at`)
+        self._intent_of: TimedPath | None = None
+        self._intent_last: tuple[FloatArray, FloatArray] = (np.zeros(3), np.zeros(3))
         # False: the original operator of this project (before the stable-loop work): the force
         # is computed once per control period and held over its physics steps (Plant.step).
         self.physics_rate = physics_rate
@@ -206,7 +209,16 @@ class VirtualOperator:
     # --- intent -------------------------------------------------------------------------------
     def intended_tip_B(self, t: float) -> tuple[FloatArray, FloatArray]:
         """Intended tool-tip position (m) and velocity (m/s) at time ``t`` (s), frame B."""
-        return self.intent.sample(t)
+        p, v = self._intent_at(t)
+        return p.copy(), v.copy()
+
+    def _intent_at(self, t: float) -> tuple[FloatArray, FloatArray]:
+        """``intent.sample(t)``, kept for the last ``t``: the arm's read after a period asks for
+        the time the next period begins at (the arrays are shared: read, never write them)."""
+        if t != self._intent_t or self.intent is not self._intent_of:
+            self._intent_last = self.intent.sample(t)
+            self._intent_t, self._intent_of = t, self.intent
+        return self._intent_last
 
     def hand_target_B(self, t: float) -> tuple[FloatArray, FloatArray]:
         """Where the hand means to hold the grip point at ``t`` (m, m/s): intent, tremor and
@@ -251,7 +263,7 @@ class VirtualOperator:
         mujoco.mj_objectVelocity(
             model, data, mujoco.mjtObj.mjOBJ_SITE, self._tip_site, self._vel6, 0
         )
-        p_int, v_int = self.intent.sample(t)
+        p_int, v_int = self._intent_at(t)
         self._steering.advance(period, p_int - tip_B, v_int - self._vel6[3:], v_int)
         f = self.last_force_B
         force_n = math.sqrt(float(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]))

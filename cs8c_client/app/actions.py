@@ -236,8 +236,9 @@ class ModeActions:
     def record(self, t: float, w_T: FloatArray) -> None:
         """TEACH: offer `here()` to the recorder (it keeps one row per record period)."""
         self._last_t = t
-        if self.recorder is not None:
-            self.recorder.offer(t, self.motion.here(), self.motion.herej(), w_T)
+        rec = self.recorder
+        if rec is not None and rec.due(t):  # one row per record period: the pose only then
+            rec.offer(t, self.motion.here(), self.motion.herej(), w_T)
 
     def _start_recording(self, t: float) -> None:
         try:

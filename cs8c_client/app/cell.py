@@ -439,7 +439,7 @@ class Cell:
             hand, gripping, intended = _NAN3, 0.0, _NAN3
         w_S = _NAN6 if sample is None else tuple(sample.w_S.tolist())
         w_T = _NAN6 if reading.w_T is None else tuple(reading.w_T.tolist())
-        T_cmd = self.motion.here()
+        x_cmd, y_cmd, z_cmd = self.motion.here_position()
         self.sinks.offer(
             (
                 t,
@@ -449,9 +449,9 @@ class Cell:
                 *w_T,
                 *v_T,
                 *state.tip_B,
-                T_cmd[0, 3],
-                T_cmd[1, 3],
-                T_cmd[2, 3],
+                x_cmd,
+                y_cmd,
+                z_cmd,
                 *state.q.tolist(),
                 *state.qd.tolist(),
                 *self.motion.herej().tolist(),

@@ -80,6 +80,11 @@ class Cs8cMotion:
         """Commanded tool pose T_B_T (4x4, m) from herej()."""
         return self._frame_kin.pose(self._q_cmd)
 
+    def here_position(self) -> tuple[float, float, float]:
+        """The position of here() (m, frame B), without copying the pose."""
+        x, y, z = self._frame_kin.pose_jacobian(self._q_cmd)[0][:3, 3].tolist()
+        return x, y, z
+
     def here_point(self) -> units.Val3Trsf:
         """here() in VAL3 units (mm, degrees X-Y'-Z'')."""
         return units.Val3Trsf.from_matrix(self.here())

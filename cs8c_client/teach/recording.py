@@ -113,6 +113,13 @@ class Recorder:
         if self._fsync:
             os.fsync(self._file.fileno())
 
+    def due(self, now: float) -> bool:
+        """Whether `offer(now, ...)` would write a row (or refuse the call): False only for a
+        sample inside a period already recorded, so the caller can skip computing the pose."""
+        if self._file is None or self._t0 is None or not now >= self._t0:
+            return True  # the first row, or offer's own error
+        return math.floor((now - self._t0) / self.period + 1e-9) > self._last_k
+
     def offer(self, now: float, T_B_T: ArrayLike, q: ArrayLike, w_T: ArrayLike) -> bool:
         """Record this sample if a period boundary has been crossed; True if a row was written.
 

@@ -46,6 +46,21 @@ def test_one_row_per_period_boundary_without_drift(tmp_path: Path) -> None:
     np.testing.assert_allclose(np.diff(loaded.t), 0.04, atol=1e-12)
 
 
+def test_due_says_beforehand_what_offer_does(tmp_path: Path) -> None:
+    rec = Recorder(tmp_path / "d.csv", period=0.04)
+    z = np.zeros(6)
+    for now in (10.0, 10.03, 10.13, 10.159, 10.16, 10.199, 10.2, 13.0):
+        due = rec.due(now)
+        assert rec.offer(now, _pose(0), z, z) is due
+    assert rec.due(9.0)  # before the first row: offer's own error, not a silent skip
+    with pytest.raises(ValueError, match="allowed >= the first sample time"):
+        rec.offer(9.0, _pose(0), z, z)
+    rec.close()
+    assert rec.due(13.01)  # closed: offer raises
+    with pytest.raises(RuntimeError, match="closed"):
+        rec.offer(13.01, _pose(0), z, z)
+
+
 def test_late_offer_records_once_and_realigns(tmp_path: Path) -> None:
     rec = Recorder(tmp_path / "r.csv", period=0.04)
     z = np.zeros(6)
