@@ -4,8 +4,10 @@ at a 4 ms period (the CS8C's) and at 1 ms (the research option), over RDT and TC
 Prints, per run: sync-task lateness p50/p99/max, missed periods and overruns, compute per tick
 p99 (target <= 0.5 ms), force-to-command latency p99 (reading received -> velocity command;
 target <= 1 ms with RDT), the CPU of each process (% of one core), the per-stage breakdown of
-the tick (p50/p99 µs: keys, sensor read, state, controller, motion, telemetry, arm write =
-plant step + gauge send) and, with --realtime, what the OS granted.
+the tick (p50/p99 µs: keys, sensor read, state, controller, motion, telemetry, arm write), the
+emulated plant's steps and gauge send after each tick (`plant_after_p99_ms`: the sync task's
+after-tick hook, outside the tick's compute; on the wall clock the tick only hands the arm its
+command) and, with --realtime, what the OS granted.
 
 --realtime on|off|both: the controller and the box with `--realtime` (as teach-demo runs them:
 box on the first CPU, controller on the last); `both` interleaves the two per configuration.
@@ -109,6 +111,10 @@ async def one_run(
         "box_cpu_pct": round(100.0 * box_cpu / wall, 1),
         "stops": run["protective_stops"],
         "stages_p50_p99_us": {k: [v["p50_us"], v["p99_us"]] for k, v in stages.items()},
+        # the emulated plant, stepped after each tick (outside its compute) on the wall clock
+        "plant_after_p99_ms": None
+        if loop.get("after_tick") is None
+        else loop["after_tick"]["p99_ms"],
         "realtime_detail": rt,
     }
 

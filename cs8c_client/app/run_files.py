@@ -45,6 +45,15 @@ def loop_figures(snapshot: SchedSnapshot) -> dict[str, Any]:
         "overruns": snapshot.overruns,
         "skipped": snapshot.skipped,
         "missed": snapshot.missed,
+        # the emulated arm's plant steps after each tick on the wall clock (outside the tick's
+        # compute, before the next wake-up); None when the tick steps it itself
+        "after_tick": None
+        if snapshot.after_tick is None
+        else {
+            "p50_ms": round(snapshot.after_tick.p50_ms, 4),
+            "p99_ms": round(snapshot.after_tick.p99_ms, 4),
+            "max_ms": round(snapshot.after_tick.max_ms, 4),
+        },
         # collections run between ticks (--realtime); None when the collector ran by itself
         "gc_between_ticks": None
         if snapshot.gc is None

@@ -484,6 +484,12 @@ async def build_cell(settings: RunSettings, *, sinks: SinkSet | None = None) -> 
         val3_app=val3_app,
     )
     task.set_tick(cell.tick)
+    after_tick = getattr(arm, "after_tick", None)
+    if not settings.simulated_time and hasattr(arm, "step_after_tick") and after_tick is not None:
+        # the emulated arm steps its plant in the slack after each tick, not inside it (a real
+        # arm moves by itself); on simulated time the tick steps it, so a run repeats exactly
+        arm.step_after_tick = True
+        task.after_tick = after_tick
     if settings.freeze_gc:
         # Everything allocated so far (models, kinematics, sockets) lives for the whole run:
         # out of the collector's reach, a full collection cannot stall the 4 ms loop for ~20 ms.

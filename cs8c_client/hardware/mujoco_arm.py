@@ -5,6 +5,14 @@ with the cell's clock (one period per tick; more after a skipped cycle, as a rea
 moving while the controller is late), then sends what the strain gauges feel to the box over
 the gauge link (emulation only). `read(now)` returns the state the last step left: joints,
 drive set-point, the measured tool tip, and the virtual operator's truth for the telemetry.
+
+`step_after_tick` (set by the wiring on the wall clock, together with the sync task's hook):
+`write` only takes the command, and the steps and the gauge send run in `after_tick`,
+which the sync task calls right after the tick, in the slack before the next deadline. A real
+arm moves by itself while the controller waits; the emulated one then costs the controller's
+tick nothing, and its time is measured on its own (the sync task's `after_tick` figures). The
+order is unchanged: the plant has stepped before the next tick reads it (`read` steps what is
+still pending, should anything read before the sync task ran `after_tick`).
 """
 
 from __future__ import annotations
@@ -22,9 +30,14 @@ __all__ = ["MujocoArm"]
 class MujocoArm:
     """`Arm` over a MuJoCo `Plant`; `gauge` (optional) receives the sensor-site wrench."""
 
-    def __init__(self, plant: Plant, *, gauge: GaugeLink | None = None) -> None:
+    def __init__(
+        self, plant: Plant, *, gauge: GaugeLink | None = None, step_after_tick: bool = False
+    ) -> None:
         self.plant = plant
         self.gauge = gauge
+        self.step_after_tick = step_after_tick
+        self._pending = 0  # plant steps written but not taken yet (step_after_tick)
+        self._gauge_due = False
         self._period = plant.control_period
         self._t0: float | None = None  # the cell clock's `now` at the plant's time 0
         self._tip_site = plant.site_id("tool_tip")
@@ -35,6 +48,8 @@ class MujocoArm:
         return self._period
 
     def read(self, now: float) -> ArmState:
+        if self._pending:
+            self._take_steps()  # nobody ran after_tick: the state must still be the stepped one
         p = self.plant
         x, y, z = p.data.site_xpos[self._tip_site].tolist()
         op = p.operator
@@ -59,13 +74,28 @@ class MujocoArm:
         p = self.plant
         if self._t0 is None:
             self._t0 = now - p.time
+        if self._pending:
+            self._take_steps()
         p.command(q_ref, qd_ref)
         due = now - self._t0 + self._period  # the plant time this write brings the cell to
-        steps = max(1, math.floor((due - p.time) / self._period + 0.5))
+        self._pending = max(1, math.floor((due - p.time) / self._period + 0.5))
+        if not self.step_after_tick:
+            await self.after_tick()
+
+    async def after_tick(self) -> None:
+        """Take the steps written, then send what the gauges feel (the sync task's hook)."""
+        if self._pending:
+            self._take_steps()
+        if self._gauge_due:
+            self._gauge_due = False
+            await self.send_gauge()
+
+    def _take_steps(self) -> None:
+        steps, self._pending = self._pending, 0
         for _ in range(steps):
-            p.step()
+            self.plant.step()
         self.extra_steps += steps - 1
-        await self.send_gauge()
+        self._gauge_due = True
 
     async def send_gauge(self) -> None:
         """Send what the gauges feel now to the box (emulation only; no link, no send)."""

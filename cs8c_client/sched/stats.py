@@ -110,6 +110,7 @@ class SchedSnapshot:
     overruns (VAL3 rule). missed: deadlines lost because the wake-up itself came more than one
     period late. overrun_flag: sticky, like the VAL3 bOverrun global, until cleared.
     gc: the garbage collections run between ticks (s; none unless the task collects them).
+    after_tick: the sync task's after-tick hook (s; none without one), e.g. the emulated plant.
     """
 
     period: float
@@ -125,6 +126,7 @@ class SchedSnapshot:
     last_deadline: float | None
     last_wake: float | None
     gc: DurationSummary | None = None
+    after_tick: DurationSummary | None = None
 
 
 class SchedStats:
@@ -134,6 +136,7 @@ class SchedStats:
         self.lateness = TimingRing(window)
         self.compute = TimingRing(window)
         self.gc = TimingRing(min(window, 4096))
+        self.after_tick = TimingRing(window)
         self.ticks = 0
         self.overruns = 0
         self.skipped = 0
@@ -158,4 +161,5 @@ class SchedStats:
             last_deadline=self.last_deadline,
             last_wake=self.last_wake,
             gc=self.gc.summary() if self.gc.count else None,
+            after_tick=self.after_tick.summary() if self.after_tick.count else None,
         )

@@ -9,6 +9,8 @@ Rules (tx90-cs8c.md §3.3):
   resumes at the first deadline at or after the tick's end: there are never catch-up bursts.
 - A wake-up that itself comes a period or more late (the machine stalled) runs the tick once, for
   the newest passed deadline; the deadlines passed over are counted as `missed`.
+- `after_tick`: awaited after each tick, outside the tick's compute (its own figures); an
+  overrun is still the tick's own, but what `after_tick` takes delays the next wake-up.
 - `collect_between_ticks`: the garbage collector is switched off for the run and its
   collections run right after a tick, in the slack before the next deadline, with the
   collector's own thresholds (a young-generation collection when its count is reached, an
@@ -74,6 +76,10 @@ class SyncTask:
         # Called first in every offloaded job's worker thread (e.g. to leave a real-time
         # thread's CPU and priority behind: common.realtime.release_thread).
         self.worker_setup: Callable[[], None] | None = None
+        # Awaited right after every tick, outside its compute (timed on its own: `after_tick`
+        # in the statistics): work the tick hands on to the slack, e.g. the emulated arm's
+        # plant steps (hardware/mujoco_arm.py). The next tick waits for it.
+        self.after_tick: Callable[[], Awaitable[None]] | None = None
 
     def set_tick(self, tick: TickFn) -> None:
         """Replace the tick function (before `run`): the task can exist before what it runs,
@@ -189,6 +195,7 @@ class SyncTask:
         late_wakes = 0
         collect = self.collect_between_ticks
         gc_threshold = gc.get_threshold()
+        after_tick = self.after_tick
         while not self._stopping:
             if (end_k is not None and k >= end_k) or (
                 tick_limit is not None and stats.ticks >= tick_limit
@@ -227,6 +234,9 @@ class SyncTask:
             end = clock.now()
             stats.compute.record(end - wake)
             stats.ticks += 1
+            if after_tick is not None:
+                await after_tick()
+                stats.after_tick.record(clock.now() - end)
             if collect:
                 _collect(gc_threshold, stats)
             next_deadline = t0 + (k + 1) * period
