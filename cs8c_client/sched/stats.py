@@ -78,9 +78,20 @@ class TimingRing:
             return list(self._buf[: self._filled])
         return list(self._buf[self._next :]) + list(self._buf[: self._next])
 
+    def recent(self, n: int) -> list[float]:
+        """The newest `n` samples (fewer if fewer were kept), oldest first; copies only those
+        (the live display asks every 0.1 s, and a window may hold 250 000)."""
+        n = min(max(n, 0), self._filled)
+        if n == 0:
+            return []
+        start = self._next - n
+        if start >= 0:
+            return list(self._buf[start : self._next])
+        return list(self._buf[self._window + start :]) + list(self._buf[: self._next])
+
     def recent_percentile(self, q: float, n: int) -> float | None:
         """Nearest-rank percentile q in [0, 1] of the newest `n` samples (None if empty)."""
-        values = self.values()[-n:]
+        values = self.recent(n)
         if not values:
             return None
         return _nearest_rank(sorted(values), q)

@@ -68,3 +68,13 @@ async def test_compute_and_lateness_stats_of_a_simulated_run() -> None:
     assert snap.last_deadline == pytest.approx(99 * 0.004)
     assert snap.last_wake == snap.last_deadline
     assert snap.backend == "sim"
+
+
+def test_recent_copies_the_newest_samples_across_the_wrap() -> None:
+    ring = TimingRing(7)
+    for k in range(20):
+        ring.record(float(k))
+        for n in (0, 1, 3, 7, 50):
+            assert ring.recent(n) == (ring.values()[-n:] if n else [])
+    assert ring.recent_percentile(0.5, 3) == 18.0
+    assert TimingRing(3).recent_percentile(0.99, 5) is None
