@@ -8,6 +8,7 @@ values: value = raw16 * scale_factor[i] / counts_per_unit (§3.3).
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
@@ -221,24 +222,31 @@ class Calibration:
         """int32 counts -> wrench [Fx, Fy, Fz, Tx, Ty, Tz] in N, N·m (sensor frame)."""
         return self.counts_to_units(counts) * self.unit_si
 
-    def si_factors_f(self) -> tuple[list[float], list[float]]:
-        """(counts per unit, SI per unit) per axis as Python floats, for the list forms below."""
-        return self.counts_per_unit.tolist(), self.unit_si.tolist()
+    def si_factors_f(self) -> Factors:
+        """(counts per unit, SI per unit, scale factors) per axis as Python floats, for the
+        list forms below (kept per calibration: a reading asks for them every tick)."""
+        return _factors_of(self)
 
     @staticmethod
-    def si_to_counts_f(w_si: list[float], factors: tuple[list[float], list[float]]) -> list[int]:
+    def si_to_counts_f(w_si: list[float], factors: Factors) -> list[int]:
         """`si_to_counts` on Python floats (the same IEEE operations: w / unit_si * cpu, then
         rounded and clamped to int32); `factors` from `si_factors_f`."""
-        cpu, usi = factors
+        cpu, usi, _ = factors
         return clamp_round_f(
             [w / u * c for w, u, c in zip(w_si, usi, cpu, strict=True)], _INT32_MIN, _INT32_MAX
         )
 
     @staticmethod
-    def counts_to_si_f(counts: list[int], factors: tuple[list[float], list[float]]) -> list[float]:
+    def counts_to_si_f(counts: Sequence[int], factors: Factors) -> list[float]:
         """`counts_to_si` on Python numbers: counts / cpu * unit_si, the same IEEE operations."""
-        cpu, usi = factors
+        cpu, usi, _ = factors
         return [float(n) / c * u for n, c, u in zip(counts, cpu, usi, strict=True)]
+
+    @staticmethod
+    def counts16_to_si_f(raw16: Sequence[int], factors: Factors) -> list[float]:
+        """`counts16_to_si` on Python numbers: raw16 * sf / cpu * unit_si, the same operations."""
+        cpu, usi, sf = factors
+        return [float(r) * s / c * u for r, s, c, u in zip(raw16, sf, cpu, usi, strict=True)]
 
     def si_to_counts(self, w_si: Sequence[float] | FloatArray) -> Six:
         """Wrench in N, N·m -> int32 counts (rounded, clamped to int32)."""
@@ -307,6 +315,15 @@ def _fit_u32(cpu: float) -> tuple[int, float]:
     while round(cpu * ratio) > _U32_MAX:
         ratio /= 10.0
     return max(1, round(cpu * ratio)), ratio
+
+
+Factors = tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...]]
+
+
+@functools.lru_cache(maxsize=32)
+def _factors_of(cal: Calibration) -> Factors:
+    sf = tuple(float(s) for s in cal.scale_factors)
+    return tuple(cal.counts_per_unit.tolist()), tuple(cal.unit_si.tolist()), sf
 
 
 def _clamp_round(x: FloatArray, lo: int, hi: int) -> Six:

@@ -57,6 +57,9 @@ def test_the_list_forms_are_the_array_forms(cal: Calibration) -> None:
             si = cal.counts_to_si(counts)
             got = np.array(Calibration.counts_to_si_f(list(counts), factors))
             assert got.tobytes() == si.tobytes()
+            raw16 = cal.si_to_counts16(w)
+            got16 = np.array(Calibration.counts16_to_si_f(raw16, factors))
+            assert got16.tobytes() == cal.counts16_to_si(raw16).tobytes()
 
 
 async def test_a_noisy_biased_reading_is_the_array_arithmetic() -> None:

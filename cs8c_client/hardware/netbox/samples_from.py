@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import numpy as np
+
 from cs8c_client.hardware.ft_sample import FtSample
 from protocol.calibration import Calibration
 from protocol.rdt import RdtRecord
@@ -18,7 +20,8 @@ def status_fault(status32: int) -> str | None:
 
 def sample_from_record(rec: RdtRecord, calibration: Calibration, received_at: float) -> FtSample:
     """An RDT record (32-bit counts) as a sample in N and N·m, sensor frame."""
-    w_S = calibration.counts_to_si(rec.counts)
+    # the Calibration's list form: its array form's operations, without numpy temporaries
+    w_S = np.array(Calibration.counts_to_si_f(rec.counts, calibration.si_factors_f()))
     w_S.setflags(write=False)
     return FtSample(
         w_S=w_S,
@@ -35,7 +38,7 @@ def sample_from_readft(
     resp: ReadFTResponse, calibration: Calibration, received_at: float
 ) -> FtSample:
     """A TCP READFT response (16-bit values, upper status half) as a sample in N and N·m."""
-    w_S = calibration.counts16_to_si(resp.counts)
+    w_S = np.array(Calibration.counts16_to_si_f(resp.counts, calibration.si_factors_f()))
     w_S.setflags(write=False)
     status32 = status_from_tcp(resp.status)
     counts = (
