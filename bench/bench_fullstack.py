@@ -13,7 +13,7 @@ command) and, with --realtime, what the OS granted.
 box on the first CPU, controller on the last); `both` interleaves the two per configuration.
 
     PYTHONPATH=. .venv/bin/python bench/bench_fullstack.py [--seconds 60] [--periods 0.004,0.001]
-        [--transports rdt,tcp] [--realtime both]
+        [--transports rdt,tcp] [--realtime both] [--spin-us 150]
 """
 
 from __future__ import annotations
@@ -56,7 +56,7 @@ def _realtime_flags(realtime: bool) -> tuple[list[str], list[str]]:
 
 
 async def one_run(
-    period: float, transport: str, seconds: float, realtime: bool = False
+    period: float, transport: str, seconds: float, realtime: bool = False, spin_us: float = 0.0
 ) -> dict[str, Any]:
     # As teach-demo does: the box at nice 10, and RDT paced on a 250 µs timer.
     pacing = ["--pace-us", "250"] if transport == "rdt" else []
@@ -70,6 +70,8 @@ async def one_run(
         "--period", str(period), "--keys", "0.1:F1,2.2:F2", "--max-seconds", str(seconds),
         "--record-dir", str(out), "--no-report", *client_rt,
     ]  # fmt: skip
+    if spin_us:
+        args += ["--spin-us", f"{spin_us:g}"]
     if period < 0.004:
         args.append("--fine-period")
     box_cpu0 = _cpu_s(box.pid)
@@ -127,7 +129,7 @@ async def main_async(ns: argparse.Namespace) -> None:
     for period in periods:
         for transport in transports:
             for realtime in modes:
-                row = await one_run(period, transport, ns.seconds, realtime)
+                row = await one_run(period, transport, ns.seconds, realtime, ns.spin_us)
                 rows.append(row)
                 print(json.dumps(row), flush=True)
     print("\nper-stage compute, p50 / p99 µs:")
@@ -159,6 +161,7 @@ def main() -> None:
     p.add_argument("--periods", default="0.004,0.001")
     p.add_argument("--transports", default="rdt,tcp")
     p.add_argument("--realtime", choices=("off", "on", "both"), default="off")
+    p.add_argument("--spin-us", type=float, default=0.0, help="the client's --spin-us")
     asyncio.run(main_async(p.parse_args()))
 
 

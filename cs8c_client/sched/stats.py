@@ -10,6 +10,8 @@ import math
 from array import array
 from dataclasses import dataclass
 
+import numpy as np
+
 __all__ = ["DurationSummary", "SchedSnapshot", "SchedStats", "TimingRing"]
 
 
@@ -90,11 +92,21 @@ class TimingRing:
         return list(self._buf[self._window + start :]) + list(self._buf[: self._next])
 
     def recent_percentile(self, q: float, n: int) -> float | None:
-        """Nearest-rank percentile q in [0, 1] of the newest `n` samples (None if empty)."""
-        values = self.recent(n)
-        if not values:
+        """Nearest-rank percentile q in [0, 1] of the newest `n` samples (None if empty).
+
+        A partial sort (numpy's partition) on a view of the ring: the live pendant asks inside
+        a tick every 0.1 s, and sorting a list of 1000 floats cost that tick ~90 µs."""
+        n = min(max(n, 0), self._filled)
+        if n == 0:
             return None
-        return _nearest_rank(sorted(values), q)
+        buf = np.frombuffer(self._buf, dtype=np.float64)
+        start = self._next - n
+        if start >= 0:
+            values = buf[start : self._next].copy()
+        else:
+            values = np.concatenate((buf[self._window + start :], buf[: self._next]))
+        rank = max(1, math.ceil(q * n))  # the nearest rank, as `_nearest_rank`
+        return float(np.partition(values, rank - 1)[rank - 1])
 
     def summary(self) -> DurationSummary:
         data = sorted(self._buf[: self._filled])

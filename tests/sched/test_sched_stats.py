@@ -77,4 +77,13 @@ def test_recent_copies_the_newest_samples_across_the_wrap() -> None:
         for n in (0, 1, 3, 7, 50):
             assert ring.recent(n) == (ring.values()[-n:] if n else [])
     assert ring.recent_percentile(0.5, 3) == 18.0
+    rng = random.Random(4)
+    big = TimingRing(1500)
+    for k in range(4000):
+        big.record(rng.random())
+        if k % 97 == 0:
+            for q, n in ((0.99, 1000), (0.5, 7), (1.0, 3000), (0.01, 1)):
+                newest = sorted(big.values()[-n:])
+                want = newest[max(1, math.ceil(q * len(newest))) - 1]
+                assert big.recent_percentile(q, n) == want
     assert TimingRing(3).recent_percentile(0.99, 5) is None
