@@ -230,12 +230,14 @@ class CellRuntime:
         with scope as outcome:
             self.realtime = outcome.as_dict()
             _log.log(logging.INFO if outcome.realtime else logging.WARNING, "%s", outcome.line())
+            collect_before = self.task.collect_between_ticks
             self.task.collect_between_ticks = True
             self.task.worker_setup = functools.partial(release_thread, cpus_before)
             try:
                 yield
             finally:
                 self.task.worker_setup = None
+                self.task.collect_between_ticks = collect_before
 
     def run_facts(self) -> dict[str, Any]:
         """What the wiring knows about the run, for cell.json."""
