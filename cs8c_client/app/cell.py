@@ -172,6 +172,10 @@ class Cell:
         self.sinks.add(self.trace)
         self._latency_clock = latency_clock
         self._loop_p99_ms = loop_p99_ms
+        # The pendant page is the operator's display, not control: on the wall clock the wiring
+        # draws it after the tick (`after_tick`, the sync task's hook), from the same state.
+        self.pendant_after_tick = False
+        self._pendant_due = False
         self.w_T_last = np.zeros(6)
         self._t0: float | None = None
         self.t = 0.0
@@ -266,7 +270,10 @@ class Cell:
         actions.record(t, self.w_T_last)
         self._telemetry(t, sample, reading, v_T, state, health=health)
         if self.ticks % PENDANT_EVERY == 0:
-            self._refresh_pendant(t)
+            if self.pendant_after_tick:
+                self._pendant_due = True  # drawn by after_tick, in the slack
+            else:
+                self._refresh_pendant(t)
         stages.lap(_TELEMETRY)
         # write
         mode = CommandMode.VELOCITY
@@ -467,6 +474,12 @@ class Cell:
         )
         if self.ticks % HEALTH_EVERY == 0:
             self.sinks.health(t, health)
+
+    def after_tick(self) -> None:
+        """After the tick, outside its compute: the pendant page when one is due."""
+        if self._pendant_due:
+            self._pendant_due = False
+            self._refresh_pendant(self.t)
 
     def _refresh_pendant(self, t: float) -> None:
         rec = self.actions.recorder

@@ -17,7 +17,7 @@ import logging
 import math
 import os
 import time
-from collections.abc import Iterator
+from collections.abc import Awaitable, Callable, Iterator
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -486,18 +486,33 @@ async def build_cell(settings: RunSettings, *, sinks: SinkSet | None = None) -> 
         val3_app=val3_app,
     )
     task.set_tick(cell.tick)
-    after_tick = getattr(arm, "after_tick", None)
-    if not settings.simulated_time and hasattr(arm, "step_after_tick") and after_tick is not None:
-        # the emulated arm steps its plant in the slack after each tick, not inside it (a real
-        # arm moves by itself); on simulated time the tick steps it, so a run repeats exactly
-        arm.step_after_tick = True
-        task.after_tick = after_tick
+    if not settings.simulated_time:
+        task.after_tick = _after_tick(cell, arm)
     if settings.freeze_gc:
         # Everything allocated so far (models, kinematics, sockets) lives for the whole run:
         # out of the collector's reach, a full collection cannot stall the 4 ms loop for ~20 ms.
         gc.collect()
         gc.freeze()
     return CellRuntime(settings, scenario, cell, task, sensor, arm, pendant, operator, foxglove)
+
+
+def _after_tick(cell: Cell, arm: Arm) -> Callable[[], Awaitable[None]]:
+    """The wall clock's work after each tick, in the slack before the next deadline: the
+    emulated arm's plant steps (a real arm moves by itself) and the pendant page (a display).
+    On simulated time the tick does both itself, so a run repeats exactly."""
+    arm_after: Callable[[], Awaitable[None]] | None = getattr(arm, "after_tick", None)
+    if arm_after is not None and hasattr(arm, "step_after_tick"):
+        arm.step_after_tick = True
+    else:
+        arm_after = None
+    cell.pendant_after_tick = True
+
+    async def after_tick() -> None:
+        if arm_after is not None:
+            await arm_after()
+        cell.after_tick()
+
+    return after_tick
 
 
 async def _start_foxglove(settings: RunSettings, scenario: Scenario) -> FoxgloveSink:

@@ -1,5 +1,5 @@
-"""On the wall clock the emulated arm steps its plant after the tick, in the sync task's
-after-tick hook: the tick's compute is the controller's alone, the plant has stepped before the
+"""On the wall clock the emulated arm steps its plant (and the pendant page is drawn) after the
+tick, in the sync task's after-tick hook: the tick's compute is the controller's alone, the plant has stepped before the
 next tick reads it, and on simulated time the tick still steps it (a --fast run is unchanged)."""
 
 from __future__ import annotations
@@ -54,5 +54,8 @@ async def test_the_wiring_defers_the_plant_only_on_the_wall_clock(
         else:
             assert snap.after_tick is not None and snap.after_tick.count == snap.ticks
             assert snap.after_tick.p50 > 0.0
+        # the pendant page is drawn either way (after the tick on the wall clock)
+        assert runtime.cell.pendant_after_tick is (not simulated)
+        assert runtime.pendant.screen[0].startswith("DIRECT TEACH")
     finally:
         await runtime.close()
