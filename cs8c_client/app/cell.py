@@ -80,7 +80,9 @@ PENDANT_EVERY = 25  # ticks between pendant page refreshes (0.1 s at 4 ms)
 # The tick's stages, timed separately (`Cell.stages`): pendant keys and mode actions, the
 # sensor read, the arm's state and the reading's check, the controller (with the guiding
 # projection and the speed cap), the motion layer (and replay), the recorder and telemetry
-# row (and pendant page), and the arm write (the simulated arm: the plant step, the gauge send).
+# row (and, on simulated time, the pendant page), and the arm write (on simulated time the
+# emulated arm's plant step and gauge send; on the wall clock those follow the tick, see
+# cli/wiring.py `_after_tick`).
 STAGES = ("keys", "sensor", "state", "controller", "motion", "telemetry", "arm_write")
 _KEYS, _SENSOR, _STATE, _CONTROLLER, _MOTION, _TELEMETRY, _ARM_WRITE = range(len(STAGES))
 HEALTH_EVERY = 25  # ticks between sensor health snapshots to the sinks (0.1 s at 4 ms)
