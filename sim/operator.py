@@ -118,6 +118,9 @@ class VirtualOperator:
         self._pacing = None if pacing is None else Pacing(pacing)
         # wall times at which the task clock passed trace_end and release_at (None: not yet)
         self._passed: dict[str, float] = {}
+        self._intent_t = math.nan  # the intent sample's cache (`_intent_at`)
+        self._intent_of: TimedPath | None = None
+        self._intent_last: tuple[FloatArray, FloatArray] = (np.zeros(3), np.zeros(3))
         # False: the original operator of this project (before the stable-loop work): the force
         # is computed once per control period and held over its physics steps (Plant.step).
         self.physics_rate = physics_rate
@@ -244,9 +247,19 @@ class VirtualOperator:
     def intended_tip_B(self, t: float) -> tuple[FloatArray, FloatArray]:
         """Intended tool-tip position (m) and velocity (m/s) at time ``t`` (s), frame B."""
         if self._pacing is None:
-            return self.intent.sample(t)
+            p, v = self._intent_at(t)
+            return p.copy(), v.copy()
         p, v = self.intent.sample(self._pacing.task_time(t))
         return p, v * self._pacing.rate
+
+    def _intent_at(self, t: float) -> tuple[FloatArray, FloatArray]:
+        """``intent.sample(t)`` on the plan's clock, kept for the last ``t``: the arm's read after
+        a period asks for the time the next period begins at (the arrays are shared: read, never
+        write them). Not with pacing: its task clock moves on between two asks of one ``t``."""
+        if t != self._intent_t or self.intent is not self._intent_of:
+            self._intent_last = self.intent.sample(t)
+            self._intent_t, self._intent_of = t, self.intent
+        return self._intent_last
 
     def hand_target_B(self, t: float) -> tuple[FloatArray, FloatArray]:
         """Where the hand means to hold the grip point at ``t`` (m, m/s): intent, tremor and
@@ -291,7 +304,10 @@ class VirtualOperator:
         mujoco.mj_objectVelocity(
             model, data, mujoco.mjtObj.mjOBJ_SITE, self._tip_site, self._vel6, 0
         )
-        p_int, v_int = self.intended_tip_B(t)
+        if self._pacing is None:
+            p_int, v_int = self._intent_at(t)
+        else:
+            p_int, v_int = self.intended_tip_B(t)
         self._steering.advance(period, p_int - tip_B, v_int - self._vel6[3:], v_int)
         tau = t
         if self._pacing is not None:

@@ -62,6 +62,7 @@ from cs8c_client.motion import Cs8cMotion, MotionConfig, MotionMode
 from cs8c_client.motion.arm_model import KinematicModel
 from cs8c_client.pendant.keys import KEY_ENABLE, KEY_ENABLE_FULL
 from cs8c_client.pendant.pendant import Pendant, render_user_page
+from cs8c_client.sched.stages import StageTimes
 from cs8c_client.teach.modes import Action, Mode, ModeMachine, guiding_hint, pendant_hint
 from cs8c_client.teach.recording_dir import find_interrupted
 from cs8c_client.telemetry.record import MODE_CODES
@@ -76,6 +77,14 @@ _NAN3 = (float("nan"),) * 3
 _NAN6 = (float("nan"),) * 6
 _ZERO6 = (0.0,) * 6
 PENDANT_EVERY = 25  # ticks between pendant page refreshes (0.1 s at 4 ms)
+# The tick's stages, timed separately (`Cell.stages`): pendant keys and mode actions, the
+# sensor read, the arm's state and the reading's check, the controller (with the guiding
+# projection and the speed cap), the motion layer (and replay), the recorder and telemetry
+# row (and, on simulated time, the pendant page), and the arm write (on simulated time the
+# emulated arm's plant step and gauge send; on the wall clock those follow the tick, see
+# cli/wiring.py `_after_tick`).
+STAGES = ("keys", "sensor", "state", "controller", "motion", "telemetry", "arm_write")
+_KEYS, _SENSOR, _STATE, _CONTROLLER, _MOTION, _TELEMETRY, _ARM_WRITE = range(len(STAGES))
 HEALTH_EVERY = 25  # ticks between sensor health snapshots to the sinks (0.1 s at 4 ms)
 
 
@@ -165,6 +174,10 @@ class Cell:
         self.sinks.add(self.trace)
         self._latency_clock = latency_clock
         self._loop_p99_ms = loop_p99_ms
+        # The pendant page is the operator's display, not control: on the wall clock the wiring
+        # draws it after the tick (`after_tick`, the sync task's hook), from the same state.
+        self.pendant_after_tick = False
+        self._pendant_due = False
         self.w_T_last = np.zeros(6)
         self._t0: float | None = None
         self.t = 0.0
@@ -173,6 +186,7 @@ class Cell:
         self.held_ticks = 0
         self.force_to_command_s: collections.deque[float] = collections.deque(maxlen=250_000)
         self._fault_clear_since: float | None = None
+        self.stages = StageTimes(STAGES)
         # A recording a crash cut off is kept as it is; say so before anything is recorded.
         self.interrupted = find_interrupted(config.record_dir)
         for found in self.interrupted:
@@ -214,6 +228,8 @@ class Cell:
 
     # -- the 4 ms tick ---------------------------------------------------------------------
     async def tick(self, now: float, period: float) -> None:
+        stages = self.stages
+        stages.start()
         if self._t0 is None:
             self._t0 = now
         t = self.t = now - self._t0
@@ -228,7 +244,9 @@ class Cell:
             await self._do(self.modes.on_key(key, t), t, now)
         if self.ticks == 1 and self.actions.val3_app is not None:
             await self._do(self.modes.run_program(self.actions.val3_app.name, t), t, now)
+        stages.lap(_KEYS)
         sample = await self._read_sensor(now, t)
+        stages.lap(_SENSOR)
         state = self._state = self.arm.read(now)
         # update
         if self.enabling is not None:
@@ -242,16 +260,23 @@ class Cell:
             self.w_T_last = reading.w_T
         actions = self.actions
         actions.enter_velocity_mode_when_ready()
+        stages.lap(_STATE)
         v_T = await self._update_force_control(reading, sample, now, period, t)
+        stages.lap(_CONTROLLER)
         self.motion.observe(now, state.q)
         if self.modes.mode is Mode.REPLAY:
             actions.replay_tick(t, np.array(state.tip_B))
         actions.poll_library(t)
         q_ref, qd_ref = self.motion.tick(now, period)
+        stages.lap(_MOTION)
         actions.record(t, self.w_T_last)
         self._telemetry(t, sample, reading, v_T, state, health=health)
         if self.ticks % PENDANT_EVERY == 0:
-            self._refresh_pendant(t)
+            if self.pendant_after_tick:
+                self._pendant_due = True  # drawn by after_tick, in the slack
+            else:
+                self._refresh_pendant(t)
+        stages.lap(_TELEMETRY)
         # write
         mode = CommandMode.VELOCITY
         if self.motion.mode is MotionMode.POSITION:
@@ -260,6 +285,8 @@ class Cell:
             self.arm.set_command_mode(mode)
             self._command_mode = mode
         await self.arm.write(now, q_ref, qd_ref)
+        stages.lap(_ARM_WRITE)
+        stages.end()
 
     async def _update_force_control(
         self, reading: Reading, sample: FtSample | None, now: float, period: float, t: float
@@ -421,7 +448,7 @@ class Cell:
             hand, gripping, intended = _NAN3, 0.0, _NAN3
         w_S = _NAN6 if sample is None else tuple(sample.w_S.tolist())
         w_T = _NAN6 if reading.w_T is None else tuple(reading.w_T.tolist())
-        T_cmd = self.motion.here()
+        x_cmd, y_cmd, z_cmd = self.motion.here_position()
         self.sinks.offer(
             (
                 t,
@@ -431,9 +458,9 @@ class Cell:
                 *w_T,
                 *v_T,
                 *state.tip_B,
-                T_cmd[0, 3],
-                T_cmd[1, 3],
-                T_cmd[2, 3],
+                x_cmd,
+                y_cmd,
+                z_cmd,
                 *state.q.tolist(),
                 *state.qd.tolist(),
                 *self.motion.herej().tolist(),
@@ -449,6 +476,12 @@ class Cell:
         )
         if self.ticks % HEALTH_EVERY == 0:
             self.sinks.health(t, health)
+
+    def after_tick(self) -> None:
+        """After the tick, outside its compute: the pendant page when one is due."""
+        if self._pendant_due:
+            self._pendant_due = False
+            self._refresh_pendant(self.t)
 
     def _refresh_pendant(self, t: float) -> None:
         rec = self.actions.recorder

@@ -80,6 +80,11 @@ class Cs8cMotion:
         """Commanded tool pose T_B_T (4x4, m) from herej()."""
         return self._frame_kin.pose(self._q_cmd)
 
+    def here_position(self) -> tuple[float, float, float]:
+        """The position of here() (m, frame B), without copying the pose."""
+        x, y, z = self._frame_kin.pose_jacobian(self._q_cmd)[0][:3, 3].tolist()
+        return x, y, z
+
     def here_point(self) -> units.Val3Trsf:
         """here() in VAL3 units (mm, degrees X-Y'-Z'')."""
         return units.Val3Trsf.from_matrix(self.here())
@@ -254,7 +259,7 @@ class Cs8cMotion:
     # -- settling --------------------------------------------------------------------------
     def observe(self, now: float, q_measured: FloatArray) -> None:
         """Feed measured joints (rad) for `is_settled` (every joint within tol for settle_time)."""
-        err = float(np.max(np.abs(np.asarray(q_measured) - self._q_cmd)))
+        err = float(np.abs(np.asarray(q_measured) - self._q_cmd).max())  # the method: no dispatch
         if err < self.cfg.settle_tol_rad:
             if self._settled_since is None:
                 self._settled_since = now

@@ -10,6 +10,8 @@ import math
 from array import array
 from dataclasses import dataclass
 
+import numpy as np
+
 __all__ = ["DurationSummary", "SchedSnapshot", "SchedStats", "TimingRing"]
 
 
@@ -54,9 +56,11 @@ class TimingRing:
         self._window = window
         self._next = 0
         self._filled = 0
+        self._count = 0
         self._max = -math.inf
 
     def record(self, value: float) -> None:
+        self._count += 1
         self._buf[self._next] = value
         self._next += 1
         if self._next == self._window:
@@ -65,18 +69,44 @@ class TimingRing:
             self._filled += 1
         self._max = max(self._max, value)
 
+    @property
+    def count(self) -> int:
+        """Samples recorded (all time)."""
+        return self._count
+
     def values(self) -> list[float]:
         """The window's samples, oldest first."""
         if self._filled < self._window:
             return list(self._buf[: self._filled])
         return list(self._buf[self._next :]) + list(self._buf[: self._next])
 
+    def recent(self, n: int) -> list[float]:
+        """The newest `n` samples (fewer if fewer were kept), oldest first; copies only those
+        (the live display asks every 0.1 s, and a window may hold 250 000)."""
+        n = min(max(n, 0), self._filled)
+        if n == 0:
+            return []
+        start = self._next - n
+        if start >= 0:
+            return list(self._buf[start : self._next])
+        return list(self._buf[self._window + start :]) + list(self._buf[: self._next])
+
     def recent_percentile(self, q: float, n: int) -> float | None:
-        """Nearest-rank percentile q in [0, 1] of the newest `n` samples (None if empty)."""
-        values = self.values()[-n:]
-        if not values:
+        """Nearest-rank percentile q in [0, 1] of the newest `n` samples (None if empty).
+
+        A partial sort (numpy's partition) on a view of the ring: the live pendant asks inside
+        a tick every 0.1 s, and sorting a list of 1000 floats cost that tick ~90 µs."""
+        n = min(max(n, 0), self._filled)
+        if n == 0:
             return None
-        return _nearest_rank(sorted(values), q)
+        buf = np.frombuffer(self._buf, dtype=np.float64)
+        start = self._next - n
+        if start >= 0:
+            values = buf[start : self._next].copy()
+        else:
+            values = np.concatenate((buf[self._window + start :], buf[: self._next]))
+        rank = max(1, math.ceil(q * n))  # the nearest rank, as `_nearest_rank`
+        return float(np.partition(values, rank - 1)[rank - 1])
 
     def summary(self) -> DurationSummary:
         data = sorted(self._buf[: self._filled])
@@ -102,6 +132,8 @@ class SchedSnapshot:
     overruns: ticks whose compute ended after the next deadline. skipped: cycles skipped after
     overruns (VAL3 rule). missed: deadlines lost because the wake-up itself came more than one
     period late. overrun_flag: sticky, like the VAL3 bOverrun global, until cleared.
+    gc: the garbage collections run between ticks (s; none unless the task collects them).
+    after_tick: the sync task's after-tick hook (s; none without one), e.g. the emulated plant.
     """
 
     period: float
@@ -116,6 +148,8 @@ class SchedSnapshot:
     first_deadline: float | None
     last_deadline: float | None
     last_wake: float | None
+    gc: DurationSummary | None = None
+    after_tick: DurationSummary | None = None
 
 
 class SchedStats:
@@ -124,6 +158,8 @@ class SchedStats:
     def __init__(self, window: int = 4096) -> None:
         self.lateness = TimingRing(window)
         self.compute = TimingRing(window)
+        self.gc = TimingRing(min(window, 4096))
+        self.after_tick = TimingRing(window)
         self.ticks = 0
         self.overruns = 0
         self.skipped = 0
@@ -147,4 +183,6 @@ class SchedStats:
             first_deadline=self.first_deadline,
             last_deadline=self.last_deadline,
             last_wake=self.last_wake,
+            gc=self.gc.summary() if self.gc.count else None,
+            after_tick=self.after_tick.summary() if self.after_tick.count else None,
         )
