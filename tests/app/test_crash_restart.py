@@ -19,7 +19,7 @@ from cs8c_client.cli.processes import (
     start_process,
     stop_process,
 )
-from cs8c_client.teach.recording import load_recording
+from cs8c_client.teach.recording import RecordingFormatError, load_recording
 from cs8c_client.teach.recording_dir import done_mark_path
 
 pytestmark = pytest.mark.slow
@@ -37,7 +37,12 @@ def _client_args(addr: NetBoxAddresses, record_dir: Path, *extra: str) -> list[s
 
 
 def _complete_rows(path: Path) -> int:
-    return len(load_recording(path)) if path.exists() else 0
+    try:
+        return len(load_recording(path))
+    except FileNotFoundError:
+        return 0
+    except RecordingFormatError:  # created, its header not written yet (we poll a live file)
+        return 0
 
 
 async def _wait_rows(path: Path, rows: int, proc: asyncio.subprocess.Process) -> None:
