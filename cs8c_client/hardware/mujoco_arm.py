@@ -2,7 +2,9 @@
 
 The plant's time stays in here: `write(now, …)` steps the plant until its time has caught up
 with the cell's clock (one period per tick; more after a skipped cycle, as a real arm keeps
-moving while the controller is late), then sends what the strain gauges feel to the box over
+moving while the controller is late: the drive goes on along the last set-point, extrapolated
+at its speed, for up to `EXTRAPOLATE_S`; a longer silence leaves it to the servo's watchdog,
+which stops), then sends what the strain gauges feel to the box over
 the gauge link (emulation only). `read(now)` returns the state the last step left: joints,
 drive set-point, the measured tool tip, and the virtual operator's truth for the telemetry.
 
@@ -24,7 +26,13 @@ from cs8c_client.hardware.gauge_link import GaugeLink
 from cs8c_client.hardware.registry import HardwareSpec
 from sim.plant import Plant
 
-__all__ = ["MujocoArm"]
+__all__ = ["EXTRAPOLATE_S", "MujocoArm"]
+
+#: How long a skipped cycle's steps go on along the last set-point (s). Without it a drive
+#: holding the last position (velocity mode: a zero speed) stops the arm within one period: at
+#: 140 mm/s that is ~35 m/s² on the tool, which the wrist sensor reads as a 39 N jolt (seen on
+#: the wall clock after a 9 ms stall: a transducer-saturation stop). A real drive interpolates.
+EXTRAPOLATE_S = 0.05
 
 
 class MujocoArm:
@@ -42,6 +50,8 @@ class MujocoArm:
         self._t0: float | None = None  # the cell clock's `now` at the plant's time 0
         self._tip_site = plant.site_id("tool_tip")
         self.extra_steps = 0  # plant steps taken to catch up after skipped cycles
+        self._extrapolate = max(0, math.floor(EXTRAPOLATE_S / self._period + 1e-9))
+        self._last: tuple[FloatArray, FloatArray] | None = None  # the last (q_ref, qd_ref)
 
     @property
     def period_s(self) -> float:
@@ -77,6 +87,7 @@ class MujocoArm:
         if self._pending:
             self._take_steps()
         p.command(q_ref, qd_ref)
+        self._last = (q_ref, qd_ref)
         due = now - self._t0 + self._period  # the plant time this write brings the cell to
         self._pending = max(1, math.floor((due - p.time) / self._period + 0.5))
         if not self.step_after_tick:
@@ -92,8 +103,13 @@ class MujocoArm:
 
     def _take_steps(self) -> None:
         steps, self._pending = self._pending, 0
-        for _ in range(steps):
-            self.plant.step()
+        plant = self.plant
+        plant.step()
+        for k in range(1, steps):  # a skipped cycle: along the last set-point, for a while
+            if self._last is not None and k <= self._extrapolate:
+                q_ref, qd_ref = self._last
+                plant.command(q_ref + (k * self._period) * qd_ref, qd_ref)
+            plant.step()
         self.extra_steps += steps - 1
         self._gauge_due = True
 

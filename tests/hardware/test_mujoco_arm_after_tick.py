@@ -1,6 +1,7 @@
 """On the wall clock the emulated arm steps its plant (and the pendant page is drawn) after the
-tick, in the sync task's after-tick hook: the tick's compute is the controller's alone, the plant has stepped before the
-next tick reads it, and on simulated time the tick still steps it (a --fast run is unchanged)."""
+tick, in the sync task's after-tick hook: the tick's compute is the controller's alone, the
+plant has stepped before the next tick reads it, and on simulated time the tick still steps it
+(a --fast run is unchanged)."""
 
 from __future__ import annotations
 
