@@ -2,33 +2,16 @@
 
 from __future__ import annotations
 
-import os
 import signal
 import socket
-import subprocess
-import sys
 from pathlib import Path
 
+from netbox_harness import FREE, spawn_box
 from netbox_rawclient import Tcp
-
-ROOT = Path(__file__).resolve().parents[2]
-FREE = ["--rdt-port", "0", "--tcp-port", "0", "--http-port", "0", "--gauge-port", "0"]
-
-
-def _spawn(*args: str) -> subprocess.Popen[str]:
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    return subprocess.Popen(
-        [sys.executable, "-m", "netbox_server", *args],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        env=env,
-        cwd=ROOT,
-    )
 
 
 def test_ready_line_then_sigterm_exits_zero() -> None:
-    p = _spawn(*FREE, "--load", "1,2,3,0,0,0")
+    p = spawn_box(*FREE, "--load", "1,2,3,0,0,0")
     try:
         assert p.stdout is not None
         line = p.stdout.readline()
@@ -56,7 +39,7 @@ def test_port_in_use_names_the_flag_and_exits_2() -> None:
         busy = s.getsockname()[1]
         args = [*FREE]
         args[args.index("--tcp-port") + 1] = str(busy)
-        p = _spawn(*args)
+        p = spawn_box(*args)
         out, err = p.communicate(timeout=20)
     assert p.returncode == 2
     assert "--tcp-port" in err and str(busy) in err
@@ -64,7 +47,7 @@ def test_port_in_use_names_the_flag_and_exits_2() -> None:
 
 
 def test_bad_flag_value_names_field_and_range() -> None:
-    p = _spawn(*FREE, "--rate", "0")
+    p = spawn_box(*FREE, "--rate", "0")
     _, err = p.communicate(timeout=20)
     assert p.returncode == 2
     assert "rate=0: allowed 1..7000" in err
@@ -73,7 +56,7 @@ def test_bad_flag_value_names_field_and_range() -> None:
 def test_config_file_and_flags_precedence(tmp_path: Path) -> None:
     cfg = tmp_path / "box.toml"
     cfg.write_text('[netbox]\nload = [5, 0, 0, 0, 0, 0]\nrate = 100\nsource = "static"\n')
-    p = _spawn(*FREE, "--config", str(cfg), "--load", "7,0,0,0,0,0")
+    p = spawn_box(*FREE, "--config", str(cfg), "--load", "7,0,0,0,0,0")
     try:
         assert p.stdout is not None
         line = p.stdout.readline()

@@ -5,29 +5,13 @@ from __future__ import annotations
 
 import os
 import signal
-import subprocess
-import sys
-from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[2]
-FREE = ["--rdt-port", "0", "--tcp-port", "0", "--http-port", "0", "--gauge-port", "0"]
-
-
-def _spawn(*args: str) -> subprocess.Popen[str]:
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    return subprocess.Popen(
-        [sys.executable, "-m", "netbox_server", *args],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        env=env,
-        cwd=ROOT,
-    )
+from netbox_harness import FREE, spawn_box
 
 
 def test_realtime_box_says_what_it_got_and_serves() -> None:
     cpu = str(min(os.sched_getaffinity(0)))
-    p = _spawn(*FREE, "--realtime", "--cpu", cpu, "--stats-interval", "0")
+    p = spawn_box(*FREE, "--realtime", "--cpu", cpu, "--stats-interval", "0")
     try:
         assert p.stdout is not None
         assert p.stdout.readline().startswith("netbox-server ready rdt=127.0.0.1:")
@@ -47,7 +31,7 @@ def test_realtime_box_says_what_it_got_and_serves() -> None:
 
 
 def test_a_bad_realtime_priority_is_named() -> None:
-    p = _spawn(*FREE, "--realtime", "--rt-priority", "100")
+    p = spawn_box(*FREE, "--realtime", "--rt-priority", "100")
     _, err = p.communicate(timeout=20)
     assert p.returncode == 2
     assert "--rt-priority=100: allowed 1..99" in err
