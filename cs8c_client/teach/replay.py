@@ -58,8 +58,59 @@ class PathProgram(Protocol):
     def commanded_path_B(self) -> FloatArray: ...
 
 
+class PathWatch:
+    """What both REPLAY programs do around their moves (this one and val3/program.py's
+    `Val3Replay`): record the measured and the commanded tool tip per tick, tell when the arm
+    has arrived, end in FAILED with a reason. Needs the attributes `PathProgram` names, plus
+    `motion`, `executed_B`, `commanded_B`, `settle_timeout_s` and `_ended_at`."""
+
+    motion: Cs8cMotion
+    state: ReplayState
+    error: str | None
+    finished_at: float | None
+    executed_B: list[FloatArray]
+    commanded_B: list[FloatArray]
+    settle_timeout_s: float
+    _ended_at: float | None
+
+    def _fail(self, now: float, reason: str | None) -> None:
+        self.state = ReplayState.FAILED
+        self.error = reason
+        self.finished_at = now
+
+    def _arrived(self, now: float) -> bool:
+        """The commanded motion has ended (`waitEndMove`) and the arm has settled on it, or
+        `settle_timeout_s` has passed since (an operator still holding the tool, say)."""
+        if not self.motion.end_of_moves():
+            self._ended_at = None
+            return False
+        if self._ended_at is None:
+            self._ended_at = now
+        return self.motion.is_settled() or now - self._ended_at >= self.settle_timeout_s
+
+    def _record(self, tool_tip_measured_B: FloatArray) -> None:
+        """This tick's measured tool tip and the commanded one (VAL3 here())."""
+        self.executed_B.append(np.array(tool_tip_measured_B, dtype=np.float64))
+        self.commanded_B.append(self.motion.here()[:3, 3].copy())
+
+    @property
+    def running(self) -> bool:
+        return self.state in (ReplayState.CONNECTING, ReplayState.TRACING)
+
+    def executed_path_B(self) -> FloatArray:
+        if not self.executed_B:
+            return np.zeros((0, 3))
+        return np.vstack(self.executed_B)
+
+    def commanded_path_B(self) -> FloatArray:
+        """The commanded tool tip at the same ticks (VAL3 here(): what the drives are sent)."""
+        if not self.commanded_B:
+            return np.zeros((0, 3))
+        return np.vstack(self.commanded_B)
+
+
 @dataclass
-class ReplayProgram:
+class ReplayProgram(PathWatch):
     """Queue a connection move and one movel per compressed point; watch the executed path."""
 
     motion: Cs8cMotion
@@ -90,21 +141,6 @@ class ReplayProgram:
         self.motion.wait_end_move()
         self.state = ReplayState.CONNECTING
 
-    def _fail(self, now: float, reason: str) -> None:
-        self.state = ReplayState.FAILED
-        self.error = reason
-        self.finished_at = now
-
-    def _arrived(self, now: float) -> bool:
-        """The commanded motion has ended (`waitEndMove`) and the arm has settled on it, or
-        `settle_timeout_s` has passed since (an operator still holding the tool, say)."""
-        if not self.motion.end_of_moves():
-            self._ended_at = None
-            return False
-        if self._ended_at is None:
-            self._ended_at = now
-        return self.motion.is_settled() or now - self._ended_at >= self.settle_timeout_s
-
     def step(self, now: float, tool_tip_measured_B: FloatArray) -> None:
         """One tick of the program (call after the motion layer ticked)."""
         if self.state is ReplayState.CONNECTING:
@@ -115,8 +151,7 @@ class ReplayProgram:
             return
         if self.state is not ReplayState.TRACING:
             return
-        self.executed_B.append(np.array(tool_tip_measured_B, dtype=np.float64))
-        self.commanded_B.append(self.motion.here()[:3, 3].copy())
+        self._record(tool_tip_measured_B)
         if self._next < len(self.poses_B):
             if self.motion.queue_free() > 0:
                 try:
@@ -134,18 +169,3 @@ class ReplayProgram:
         if self._arrived(now):
             self.state = ReplayState.DONE
             self.finished_at = now
-
-    @property
-    def running(self) -> bool:
-        return self.state in (ReplayState.CONNECTING, ReplayState.TRACING)
-
-    def executed_path_B(self) -> FloatArray:
-        if not self.executed_B:
-            return np.zeros((0, 3))
-        return np.vstack(self.executed_B)
-
-    def commanded_path_B(self) -> FloatArray:
-        """The commanded tool tip at the same ticks (VAL3 here(): what the drives are sent)."""
-        if not self.commanded_B:
-            return np.zeros((0, 3))
-        return np.vstack(self.commanded_B)

@@ -15,7 +15,7 @@ from numpy.typing import NDArray
 
 from cs8c_client.motion import Cs8cMotion
 from cs8c_client.motion.arm_model import KinematicModel
-from cs8c_client.teach.replay import ReplayState
+from cs8c_client.teach.replay import PathWatch, ReplayState
 from cs8c_client.val3.interpreter import TaskState, Val3Task
 from cs8c_client.val3.loader import Val3Application
 
@@ -25,7 +25,7 @@ FloatArray = NDArray[np.float64]
 
 
 @dataclass
-class Val3Replay:
+class Val3Replay(PathWatch):
     app: Val3Application
     motion: Cs8cMotion
     kin: KinematicModel
@@ -49,17 +49,9 @@ class Val3Replay:
         self.task = Val3Task(self.app, self.motion, self.kin)
         self.state = ReplayState.CONNECTING
 
-    def _arrived(self, now: float) -> bool:
-        if not self.motion.end_of_moves():
-            self._ended_at = None
-            return False
-        if self._ended_at is None:
-            self._ended_at = now
-        return self.motion.is_settled() or now - self._ended_at >= self.settle_timeout_s
-
     def step(self, now: float, tool_tip_measured_B: FloatArray) -> None:
         task = self.task
-        if task is None or self.state not in (ReplayState.CONNECTING, ReplayState.TRACING):
+        if task is None or not self.running:
             return
         if task.running:
             task.step(now)
@@ -68,29 +60,12 @@ class Val3Replay:
                 self.traced_at = now
         if self.state is ReplayState.TRACING:
             # From the tick the first movel is queued, as the in-memory replay collects.
-            self.executed_B.append(np.array(tool_tip_measured_B, dtype=np.float64))
-            self.commanded_B.append(self.motion.here()[:3, 3].copy())
+            self._record(tool_tip_measured_B)
         if task.running:
             return
         if task.state is TaskState.FAILED:
-            self.state = ReplayState.FAILED
-            self.error = task.error
-            self.finished_at = now
+            self._fail(now, task.error)
             return
         if self._arrived(now):
             self.state = ReplayState.DONE
             self.finished_at = now
-
-    @property
-    def running(self) -> bool:
-        return self.state in (ReplayState.CONNECTING, ReplayState.TRACING)
-
-    def executed_path_B(self) -> FloatArray:
-        if not self.executed_B:
-            return np.zeros((0, 3))
-        return np.vstack(self.executed_B)
-
-    def commanded_path_B(self) -> FloatArray:
-        if not self.commanded_B:
-            return np.zeros((0, 3))
-        return np.vstack(self.commanded_B)
