@@ -76,9 +76,22 @@ Why a mass-damper and not the paper's PI (the loop algebra; numbers for this cel
 The velocity state is continuous through any change of M and D; inside the dead band the twist
 also decays with ``release_tau_s`` (a brake, like the PI's integral decay) and is snapped to
 zero below the rest speed, so a released handle brings the arm to a true stop within a few
-hundred ms. An optional damper on velocity changes only (``hf_damping_nspm``, off by default:
-it cost more lag than it saved in the sweeps) is part of the discretised dynamics
-(virtual_dynamics.py).
+hundred ms. That release brake starts at once for a tool slower than ``release_speed_mps``
+(0.04 m/s: the operator lets go of a tool that is nearly still) and otherwise only after
+``release_hold_s`` (0.12 s) inside the dead band. Wherever the operator's pull turns into a
+brake (each corner) the force passes through the dead band for a few ticks at full speed; a
+release brake there dropped the commanded speed by ~8 % per tick (140 -> 100 mm/s in two
+ticks at K 300 / D 2 / +4 ms), an acceleration of the tool and the hand behind the sensor that
+the sensor read as a 2-3 N jolt; the loop answered it and the grip's mode rang into the wall
+(the last protective stops of the K 300 / D 2 grips, and their > 20 Hz share). Measured on the
+stability map (216 points, bench/bench_stability_map.py): stable 175 -> 184, > 1 % chatter at
+0/+4 ms 26 -> 8 points, drift after release max 1.12 -> 0.42 mm; the nominal hand's chatter
+0.3 -> 0.005 %, its drift 0.003 -> 0.004 mm. The cost: a handle let go of at 0.2 m/s coasts
+~21 mm instead of ~11 mm (tests/control/test_control_admittance.py); the enabling switch, not
+this brake, is what stops the arm for safety (app/enabling.py).
+
+An optional damper on velocity changes only (``hf_damping_nspm``, off by default: it cost more
+lag than it saved in the sweeps) is part of the discretised dynamics (virtual_dynamics.py).
 """
 
 from __future__ import annotations
@@ -126,6 +139,7 @@ class AdmittanceState:
     stop: ProtectiveStop | None = None
     ticks: int = 0
     brake_level: float = 0.0
+    quiet_s: list[float] = field(default_factory=lambda: [0.0, 0.0])  # translation, rotation
 
     def reset(self) -> None:
         self.w_T_filtered = np.zeros(6)
@@ -134,6 +148,7 @@ class AdmittanceState:
         self.stop = None
         self.ticks = 0
         self.brake_level = 0.0
+        self.quiet_s = [0.0, 0.0]
 
 
 class AdmittanceController:
@@ -158,6 +173,8 @@ class AdmittanceController:
         self._period = math.nan
         self._lp = 0.0
         self._release = 0.0
+        self._release_hold = dyn.release_hold_s - 1e-9  # a sum of periods may fall short
+        self._release_speed2 = (dyn.release_speed_mps**2, (dyn.release_speed_mps / 0.1) ** 2)
         self._brake_a = 0.0  # the brake level's smoothing gain per period
         # Φ, Γ of the translation and the rotation part for the (M, D) they were computed at
         self._coeffs_key = (math.nan, math.nan)
@@ -254,11 +271,19 @@ class AdmittanceController:
         v_raw = [0.0] * 6
         w_new = [0.0] * 6
         release = self._release
+        hold = self._release_hold
+        quiet_s = st.quiet_s
         for part, rest in ((0, REST_SPEED_MPS), (1, REST_RATE_RADPS)):
             p11, p12, p21, p22, g1, g2 = coeffs[part]
             idx = range(3 * part, 3 * part + 3)
             quiet = error[3 * part] == 0.0 and error[3 * part + 1] == 0.0
             quiet = quiet and error[3 * part + 2] == 0.0
+            quiet_s[part] = quiet_s[part] + period if quiet else 0.0
+            if quiet and quiet_s[part] < hold:
+                # a force passing through the dead band at speed (a pull turning into a
+                # brake) is not a release: that needs a slow tool or release_hold_s of quiet
+                x, y, z = (v_old[i] for i in idx)
+                quiet = x * x + y * y + z * z < self._release_speed2[part]
             for i in idx:
                 v, w, e = v_old[i], w_old[i], error[i]
                 vn = (p11 * v + p12 * w + g1 * e) * mask[i]

@@ -42,8 +42,13 @@ class VirtualDynamicsConfig:
     inertia_kgm2: virtual inertia J, kg·m² (0.001..5); rot_damping_nmspr: base rotational
     damping B, N·m·s/rad (0.01..200); rot_hf_damping_nmspr: B_hf, N·m·s/rad (0..200);
     release_tau_s: inside the dead band the twist also decays with this time constant, s
-    (0.005..5), so a released handle stops the arm. The monitor raises D (and B in proportion)
-    and M (and J in proportion) above these bases and brings them back.
+    (0.005..5), so a released handle stops the arm. It starts at once if the tool is slower
+    than release_speed_mps (m/s, 0..1; rotation: the same at a 0.1 m lever, rad/s), else only
+    after release_hold_s (s, 0..1) inside the dead band: wherever the operator's pull turns
+    into a brake the force passes through the dead band for a few ticks at speed, and a
+    velocity step there accelerates the tool and the hand behind the sensor, a jolt that the
+    sensor reads and the loop answers (see admittance.py). The monitor raises D (and B in
+    proportion) and M (and J in proportion) above these bases and brings them back.
     brake_damping_nspm: D_b, damping added to the translation while the operator's force
     opposes the motion (they mean to slow down), N·s/m (0..2000, 0 = off); brake_power_w: the
     opposing power F·v at which all of D_b applies, W (1e-4..10); brake_tau_s: time constant of
@@ -58,6 +63,8 @@ class VirtualDynamicsConfig:
     rot_damping_nmspr: float = 0.25
     rot_hf_damping_nmspr: float = 2.0
     release_tau_s: float = 0.05
+    release_speed_mps: float = 0.04
+    release_hold_s: float = 0.12
     brake_damping_nspm: float = 150.0
     brake_power_w: float = 0.02
     brake_tau_s: float = 0.15
@@ -77,6 +84,10 @@ class VirtualDynamicsConfig:
             "N·m·s/rad",
         )
         _check_range("VirtualDynamicsConfig.release_tau_s", self.release_tau_s, 0.005, 5.0, "s")
+        _check_range(
+            "VirtualDynamicsConfig.release_speed_mps", self.release_speed_mps, 0.0, 1.0, "m/s"
+        )
+        _check_range("VirtualDynamicsConfig.release_hold_s", self.release_hold_s, 0.0, 1.0, "s")
         _check_range(
             "VirtualDynamicsConfig.brake_damping_nspm",
             self.brake_damping_nspm,
@@ -108,6 +119,8 @@ class MonitorConfig:
         the band's lowest frequency, so the sign is that of the net flow, not of a half cycle.
     slow_threshold_n / fast_threshold_n: band RMS force above which the loop is taken to
         oscillate, N (0.01..20).
+    slow_unconditional: above this many slow thresholds the slow band counts whatever the sign
+        of its port power (1..1000; 1000: never), see stability_monitor.py.
     damping_rate: virtual damping added per second per N of slow-band RMS above the threshold,
         N·s/m per N·s (0..1e5); mass_rate: virtual mass added likewise for the fast band, kg per
         N·s (0..1e4).
@@ -122,6 +135,7 @@ class MonitorConfig:
     energy_tau_s: float = 0.04
     power_tau_s: float = 0.3
     slow_threshold_n: float = 0.35
+    slow_unconditional: float = 4.0
     fast_threshold_n: float = 0.3
     damping_rate: float = 400.0
     mass_rate: float = 15.0
@@ -145,6 +159,7 @@ class MonitorConfig:
         _check_range("MonitorConfig.power_tau_s", self.power_tau_s, 0.05, 5.0, "s")
         _check_range("MonitorConfig.slow_threshold_n", self.slow_threshold_n, 0.01, 20.0, "N")
         _check_range("MonitorConfig.fast_threshold_n", self.fast_threshold_n, 0.01, 20.0, "N")
+        _check_range("MonitorConfig.slow_unconditional", self.slow_unconditional, 1.0, 1000.0, "")
         _check_range("MonitorConfig.damping_rate", self.damping_rate, 0.0, 1e5, "N·s/m per N·s")
         _check_range("MonitorConfig.mass_rate", self.mass_rate, 0.0, 1e4, "kg per N·s")
         _check_range("MonitorConfig.max_damping_nspm", self.max_damping_nspm, 0.5, 5000.0, "N·s/m")

@@ -76,6 +76,8 @@ _ADMITTANCE_GAINS = {
     "hf_damping_nspm": ("dynamics", "hf_damping_nspm"),
     "hf_corner_hz": ("dynamics", "hf_corner_hz"),
     "release_tau_s": ("dynamics", "release_tau_s"),
+    "release_speed_mps": ("dynamics", "release_speed_mps"),
+    "release_hold_s": ("dynamics", "release_hold_s"),
     "brake_damping_nspm": ("dynamics", "brake_damping_nspm"),
     "brake_power_w": ("dynamics", "brake_power_w"),
     "brake_tau_s": ("dynamics", "brake_tau_s"),
@@ -86,6 +88,7 @@ _ADMITTANCE_GAINS = {
     "monitor": ("monitor", "enabled"),
     "max_damping_nspm": ("monitor", "max_damping_nspm"),
     "max_mass_kg": ("monitor", "max_mass_kg"),
+    "slow_unconditional": ("monitor", "slow_unconditional"),
 }
 
 

@@ -31,6 +31,14 @@ so it fits the 4 ms task (no FFT in the hot path):
   spirit of time-domain passivity observers); without this, a stiff, steady grip read as
   unstable and the damping ran up to its ceiling. The fast band needs no such check: a person's
   tremor (8-12 Hz) is mostly below it, and the velocity's delay would scramble the sign there.
+  Nor does the slow band need it once its RMS over ``power_tau_s`` (long enough that a
+  voluntary step of force, whose band-passed transient lasts ~0.1 s, stays below) exceeds
+  ``slow_unconditional`` thresholds (4: 1.4 N, well above that tremor): the sign is read from
+  the *commanded* velocity and the force as it arrives, and with 4-8 ms of extra sensor delay
+  a stiff grip's 5-6 Hz mode can grow while the product stays positive (K 5000 / D 2 / +4 ms
+  on the stability map: a slow band of 1.3-4 N for 2 s at a positive power, damping never
+  raised, the swing put the stylus on the wall: a protective stop). Growth that large is an
+  oscillation whoever feeds it.
 
 Adaptation: while a band's RMS exceeds its threshold, virtual damping (slow band) or virtual
 mass (fast band) grows at a rate proportional to the excess (when both do, only the remedy of
@@ -83,6 +91,7 @@ class StabilityMonitor:
         "mass",
         "quiet_s",
         "slow_energy",
+        "slow_energy_long",
         "slow_power",
         "triggers",
     )
@@ -104,6 +113,7 @@ class StabilityMonitor:
         self._vb_lo = [0.0, 0.0, 0.0]
         self._vb_lo2 = [0.0, 0.0, 0.0]
         self.slow_energy = 0.0
+        self.slow_energy_long = 0.0
         self.fast_energy = 0.0
         self.slow_power = 0.0
         self.quiet_s = 0.0
@@ -128,6 +138,7 @@ class StabilityMonitor:
         damping still needs it after a mode switch or a sensor bias."""
         self._primed = False
         self.slow_energy = 0.0
+        self.slow_energy_long = 0.0
         self.fast_energy = 0.0
         self.slow_power = 0.0
 
@@ -192,12 +203,15 @@ class StabilityMonitor:
         self.slow_energy += a_e * (slow - self.slow_energy)
         self.fast_energy += a_e * (fast - self.fast_energy)
         self.slow_power += self._a_p * (power - self.slow_power)
+        self.slow_energy_long += self._a_p * (slow - self.slow_energy_long)
         cfg = self._cfg
         if not cfg.enabled:
             return
         slow_rms = math.sqrt(self.slow_energy)
         fast_rms = math.sqrt(self.fast_energy)
         active = self.slow_power < 0.0  # the port puts energy out in the slow band
+        big = cfg.slow_unconditional * cfg.slow_threshold_n
+        active = active or self.slow_energy_long > big * big
         excess_slow = slow_rms - cfg.slow_threshold_n if active else 0.0
         excess_fast = fast_rms - cfg.fast_threshold_n
         if excess_slow > 0.0 or excess_fast > 0.0:

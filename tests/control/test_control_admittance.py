@@ -71,20 +71,64 @@ def _pull(f_x: float) -> WrenchSample:
     return WrenchSample(w_S=np.array([f_x, 0.0, 0.0, 0.0, 0.0, 0.0]))
 
 
+def _steady(ctrl: AdmittanceController, force_n: float, seconds: float = 6.0) -> float:
+    v = 0.0
+    for k in range(round(seconds / T)):  # many M/D time constants
+        v = float(ctrl.update(k * T, T, _pull(force_n)).v_T[0])
+    return v
+
+
 def test_a_steady_pull_reaches_the_damper_speed_and_a_release_stops_the_arm() -> None:
     ctrl = AdmittanceController(_cfg(mass_kg=1.5, damping_nspm=10.0), T_S_T=np.eye(4))
-    v = 0.0
-    for k in range(1500):  # 6 s: many M/D time constants
-        v = float(ctrl.update(k * T, T, _pull(2.5)).v_T[0])
+    v = _steady(ctrl, 2.5)
     band = DeadBandConfig().force_n
     assert v == pytest.approx((2.5 - band) / 10.0, rel=1e-3)  # (F - th) / D
     speeds = []
-    for k in range(100):
+    for k in range(150):
         speeds.append(float(ctrl.update(6.0 + k * T, T, _pull(0.0)).v_T[0]))
     assert all(b <= a for a, b in itertools.pairwise(speeds))  # no rebound
-    assert speeds[-1] == 0.0  # a true stop within 0.4 s
+    assert speeds[-1] == 0.0  # a true stop within 0.6 s
+    # at 0.2 m/s the release brake waits release_hold_s (0.12 s) of quiet: the mass-damper
+    # alone over the hold, then v·τ_release; still well short of v·M/D = 30 mm
+    dyn = ctrl.config.dynamics
+    m_d = dyn.mass_kg / dyn.damping_nspm
+    at_hold = v * math.exp(-dyn.release_hold_s / m_d)
+    bound = (v - at_hold) * m_d + at_hold * dyn.release_tau_s
     coast = sum(speeds) * T
-    assert coast < 0.2 * 0.05 + 0.002  # ~ v·τ_release, far less than v·M/D = 30 mm
+    assert coast < bound * 1.05 + 0.001
+    assert coast < 0.75 * v * m_d
+
+
+def _release(force_n: float, ticks: int, **dyn: float) -> tuple[float, list[float]]:
+    """The speed of a steady pull of ``force_n`` and the twist over ``ticks`` after letting go."""
+    ctrl = AdmittanceController(_cfg(brake_damping_nspm=0.0, **dyn), T_S_T=np.eye(4))
+    v0 = _steady(ctrl, force_n)
+    return v0, [float(ctrl.update(6.0 + k * T, T, _pull(0.0)).v_T[0]) for k in range(ticks)]
+
+
+def test_a_slow_tool_released_stops_at_once() -> None:
+    """Below release_speed_mps a force inside the dead band is a release from its first tick:
+    bit for bit the release of release_hold_s = 0."""
+    v0, default = _release(0.8, 100)  # (0.8 - 0.5) / 10 = 0.03 m/s
+    assert v0 < VirtualDynamicsConfig().release_speed_mps
+    _, at_once = _release(0.8, 100, release_hold_s=0.0)
+    _, held = _release(0.8, 100, release_speed_mps=0.0)
+    assert default == at_once
+    assert default[-1] == 0.0
+    assert sum(default) < 0.75 * sum(held)
+
+
+def test_a_force_passing_through_the_dead_band_at_speed_is_not_a_release() -> None:
+    """Where the operator's pull turns into a brake the force crosses the dead band in a few
+    ticks; at speed the twist there is the mass-damper's alone (as with no release brake at
+    all): a velocity step at speed is an acceleration of the tool and hand behind the sensor, a
+    jolt the loop would answer. With release_hold_s = 0 (the behaviour before) it brakes."""
+    ticks = round(VirtualDynamicsConfig().release_hold_s / T) - 1
+    _, default = _release(2.5, ticks)
+    _, never = _release(2.5, ticks, release_hold_s=1.0, release_speed_mps=0.0)
+    _, at_once = _release(2.5, ticks, release_hold_s=0.0)
+    assert default == never
+    assert at_once[-1] < 0.75 * default[-1]
 
 
 def test_the_brake_damps_a_deceleration_and_leaves_a_pull_alone() -> None:
@@ -212,6 +256,10 @@ def test_registry_names_and_the_paper_pi_is_todays_cell_pi() -> None:
         (lambda: VirtualDynamicsConfig(rot_damping_nmspr=0.0), r"rot_damping_nmspr=0.0"),
         (lambda: VirtualDynamicsConfig(rot_hf_damping_nmspr=999.0), r"rot_hf_damping_nmspr="),
         (lambda: VirtualDynamicsConfig(release_tau_s=0.0), r"release_tau_s=0.0: allowed"),
+        (lambda: VirtualDynamicsConfig(release_hold_s=2.0), r"release_hold_s=2.0: allowed 0..1"),
+        (lambda: VirtualDynamicsConfig(release_speed_mps=-1.0), r"release_speed_mps=-1.0: all"),
+        (lambda: with_gains(AdmittanceConfig(), release_hold_s=math.nan), r"release_hold_s=nan"),
+        (lambda: MonitorConfig(slow_unconditional=0.5), r"slow_unconditional=0.5: allowed 1..1000"),
         (lambda: VirtualDynamicsConfig(brake_damping_nspm=-1.0), r"brake_damping_nspm=-1.0: al"),
         (lambda: VirtualDynamicsConfig(brake_power_w=0.0), r"brake_power_w=0.0: allowed 0.0001"),
         (lambda: VirtualDynamicsConfig(brake_tau_s=3.0), r"brake_tau_s=3.0: allowed 0.004..2"),

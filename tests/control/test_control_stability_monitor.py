@@ -127,3 +127,25 @@ def test_reset_keeps_the_adaptation_and_restarts_the_filters() -> None:
 def test_the_monitor_config_replace_is_validated() -> None:
     cfg = AdmittanceConfig()
     assert replace(cfg.monitor, hold_s=0.5).hold_s == 0.5
+
+
+def _fed_oscillation(amplitude_n: float, **monitor: float) -> float:
+    """The monitor alone, fed a 6 Hz force of ``amplitude_n`` with the commanded velocity in
+    phase (the port takes energy in: by its sign the person feeds it) for 2 s; the damping."""
+    from cs8c_client.control.stability_monitor import StabilityMonitor
+
+    mon = StabilityMonitor(MonitorConfig(**monitor), base_damping=10.0, base_mass=1.5)
+    for k in range(round(2.0 / T)):
+        s = math.sin(2 * math.pi * 6.0 * k * T)
+        mon.update(T, (amplitude_n * s, 0.0, 0.0), (0.01 * s, 0.0, 0.0))
+    assert mon.slow_power > 0.0
+    return mon.damping
+
+
+def test_a_large_slow_oscillation_is_damped_whatever_the_sign_of_its_power() -> None:
+    """The power's sign comes from the commanded velocity and the force as it arrives; with the
+    sensor's delay a stiff grip's mode can grow at a positive reading (K 5000 / D 2 / +4 ms on
+    the stability map). Past slow_unconditional thresholds (RMS over power_tau_s) it counts."""
+    assert _fed_oscillation(5.0) > 50.0  # ~2.3 N RMS in the band > 4 x 0.35 N
+    assert _fed_oscillation(5.0, slow_unconditional=1000.0) == 10.0  # the sign check alone
+    assert _fed_oscillation(1.5) == 10.0  # tremor-sized (~0.7 N RMS): the person's
