@@ -58,7 +58,9 @@ class HandImpedance:
     kg (0..3; 0 leaves the plant's model untouched); max_force: cap on |F|, N (0 < .. <= 200);
     force_stiffening: stiffness gain per N of hand force, 1/N (0..1); max_cocontraction:
     stiffness factor at full co-contraction (1..5); max_stiffness: cap on K_eff, N/m (>= K0,
-    <= 20000); activation_tau_s: activation lag, s (0.005..1).
+    <= 20000); activation_tau_s: activation lag, s (0.005..1); inertia_feedforward: the share
+    of their own arm's inertia along the intended path the person's command carries, m_h a_int
+    (0..1; sim/operator.py).
     """
 
     stiffness: float = 300.0
@@ -69,6 +71,7 @@ class HandImpedance:
     max_cocontraction: float = 4.0
     max_stiffness: float = 5000.0
     activation_tau_s: float = 0.1
+    inertia_feedforward: float = 1.0
 
     def __post_init__(self) -> None:
         _check("stiffness", self.stiffness, 0.0, 5000.0, "N/m", open_lo=True)
@@ -79,6 +82,7 @@ class HandImpedance:
         _check("max_cocontraction", self.max_cocontraction, 1.0, 5.0, "(factor)", open_lo=False)
         _check("max_stiffness", self.max_stiffness, self.stiffness, 20000.0, "N/m", open_lo=False)
         _check("activation_tau_s", self.activation_tau_s, 0.005, 1.0, "s", open_lo=False)
+        _check("inertia_feedforward", self.inertia_feedforward, 0.0, 1.0, "", open_lo=False)
 
 
 class GripActivation:

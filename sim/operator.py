@@ -14,11 +14,16 @@ Three parts, kept apart because they run at different rates and mean different t
   passive impedance is a mechanical fact, not a neural command, so it must not be held over the
   4 ms period); its stiffness grows with force and with co-contraction at the corners;
 * the hand's effective mass (sim/hand_body.py): a body welded to the handle, so the sensor feels
-  its inertia, with its weight carried by the person, not the sensor or the drives.
+  its inertia, with its weight carried by the person, not the sensor or the drives. The person
+  moves their own arm: the command also carries ``m_h a_int`` along the intended path
+  (``HandImpedance.inertia_feedforward``; people learn and use a model of their own limb's
+  dynamics, e.g. Shadmehr & Mussa-Ivaldi, J. Neurosci. 1994), so the spring answers deviations
+  only. The sensor still feels the hand's inertia against any motion the person did not mean
+  (a chatter, an overshoot): the post-sensor mass the loop's stability depends on.
 
 The operator keeps what it *intended* for the tool tip, so metrics can compare intent with
-result; ``last_force_B`` is the spring-damper force of the last physics step (what the person
-exerts, the figure the "peak hand force" reports).
+result; ``last_force_B`` is the force of the last physics step (spring-damper plus the arm's
+feed-forward: what the person exerts, the figure the "peak hand force" reports).
 """
 
 from __future__ import annotations
@@ -143,6 +148,10 @@ class VirtualOperator:
         self._p0_f = (0.0, 0.0, 0.0)
         self._v0_f = (0.0, 0.0, 0.0)
         self._support_f = (0.0, 0.0, 0.0)
+        # the person's command for their own arm's inertia, m_h a_int (N, frame B), and the
+        # intended velocity it is differenced from (None: first period of a grip)
+        self._ff_f = (0.0, 0.0, 0.0)
+        self._v_int_prev: tuple[float, float, float] | None = None
 
     @property
     def timeline(self) -> TaskTimeline | None:
@@ -290,6 +299,8 @@ class VirtualOperator:
             self._gripping = gripping
             self._activation.reset()
             self._steering.reset()
+            self._v_int_prev = None
+            self._ff_f = (0.0, 0.0, 0.0)
             if self._hand is not None:
                 if gripping:
                     self._hand.attach(model, data)
@@ -333,6 +344,18 @@ class VirtualOperator:
         p0 = p_int + self.grip_offset_B + self._tremor.offset(t) + self._steering.offset_B
         self._p0_f = (float(p0[0]), float(p0[1]), float(p0[2]))
         self._v0_f = (float(v_int[0]), float(v_int[1]), float(v_int[2]))
+        if self._hand is not None:
+            # A person moves their own arm along the path they mean: the command carries the
+            # force that accelerates the arm's mass there (an internal model of one's own limb),
+            # so the spring only answers the deviation. Without it a heavy, soft hand (3 kg on
+            # 100 N/m, ~0.7 Hz) overshot each corner's stop by its own momentum and swung back
+            # into the wall. From the intended velocity over one period (a half-period late).
+            prev = self._v_int_prev
+            if prev is not None:
+                m = self.impedance.mass * self.impedance.inertia_feedforward / period
+                v0 = self._v0_f
+                self._ff_f = (m * (v0[0] - prev[0]), m * (v0[1] - prev[1]), m * (v0[2] - prev[2]))
+            self._v_int_prev = self._v0_f
 
     def _mark_passed(self, t: float, tau: float) -> None:
         plan = self.plan_timeline
@@ -359,9 +382,10 @@ class VirtualOperator:
         dt = t - self._t0
         k, d = self._activation.stiffness, self._activation.damping
         (px, py, pz), (ux, uy, uz) = self._p0_f, self._v0_f
-        fx = k * (px + dt * ux - gx) + d * (ux - vx)
-        fy = k * (py + dt * uy - gy) + d * (uy - vy)
-        fz = k * (pz + dt * uz - gz) + d * (uz - vz)
+        ax, ay, az = self._ff_f
+        fx = k * (px + dt * ux - gx) + d * (ux - vx) + ax
+        fy = k * (py + dt * uy - gy) + d * (uy - vy) + ay
+        fz = k * (pz + dt * uz - gz) + d * (uz - vz) + az
         norm = math.sqrt(fx * fx + fy * fy + fz * fz)
         limit = self.impedance.max_force
         if norm > limit:

@@ -13,7 +13,7 @@ from sim.drive_feedforward import DriveFeedForward
 from sim.hand import GripActivation, HandImpedance
 from sim.hand_body import HAND_BODY, model_with_hand
 from sim.kinematics import DEFAULT_MODEL_PATH, Tx90Kinematics
-from sim.min_jerk import Hold, Segment, TimedPath
+from sim.min_jerk import Hold, Line, Segment, TimedPath
 from sim.operator import VirtualOperator, paper_task
 from sim.plant import Plant
 from sim.steering import SteeringParams, VisualSteering
@@ -92,6 +92,53 @@ def test_the_sensor_feels_the_hands_inertia() -> None:
     assert 2.5 < ratio < 3.6  # (0.97 + 2.0) / 0.97 = 3.1
 
 
+def test_the_person_moves_their_own_arm_the_sensor_reads_no_inertia_of_it() -> None:
+    """The command carries m_h a_int (inertia_feedforward): with the tool moving exactly as the
+    person means (a 50 mm minimum-jerk move in 0.5 s, the arm in velocity mode along the intent)
+    the sensor reads the tool's inertia and hardly any of the 2 kg hand's; without it, m_h a
+    more."""
+    tip = KIN.fk(KIN.q_home, "tool_tip")[:3, 3]
+    grip = KIN.fk(KIN.q_home, "grip")[:3, 3]
+    start = (float(tip[0]), float(tip[1]), float(tip[2]))
+    end = (start[0], start[1] + 0.05, start[2])
+    path = TimedPath((
+        Segment((Hold(start),), 0.3),
+        Segment((Line(start=start, end=end),), 0.5),
+        Segment((Hold(end),), 0.5),
+    ))  # fmt: skip
+
+    def peak_force(share: float | None) -> float:
+        op = None if share is None else VirtualOperator(
+            path,
+            grip_offset_B=grip - tip,
+            impedance=HandImpedance(
+                stiffness=300.0, damping=10.0, mass=2.0, force_stiffening=0.0,
+                max_cocontraction=1.0, inertia_feedforward=share or 0.0,
+            ),
+            tremor_amplitude=0.0,
+            steering=SteeringParams(gain=0.0),
+        )  # fmt: skip
+        plant = Plant(operator=op)
+        plant.set_mode("velocity")
+        w0 = plant.sensor_wrench_S().copy()
+        peak = 0.0
+        for _ in range(round(1.3 / plant.control_period)):
+            t = plant.time + plant.control_period / 2
+            v_int = path.sample(t)[1]
+            twist = np.concatenate([v_int, np.zeros(3)])
+            plant.command(None, np.linalg.solve(KIN.jacobian(plant.q, "tool_tip", "world"), twist))
+            plant.step()
+            peak = max(peak, float(np.linalg.norm(plant.sensor_wrench_S()[:3] - w0[:3])))
+        return peak
+
+    # min-jerk peak acceleration 5.77 L / T² = 1.15 m/s²: ~2.3 N of the hand's inertia on top
+    # of the tool's own (~1.1 N, the 0.97 kg beyond the sensor, read with or without a hand)
+    tool = peak_force(None)
+    without, with_ff = peak_force(0.0), peak_force(1.0)
+    assert without > tool + 1.5
+    assert with_ff < tool + 0.3
+
+
 def test_the_spring_damper_acts_at_every_physics_step() -> None:
     op = _holding_operator(1.0, stiffness=2000.0)
     plant = Plant(operator=op)
@@ -156,6 +203,7 @@ def test_steering_corrects_across_the_path_not_along_it() -> None:
         ({"max_cocontraction": 6.0}, r"max_cocontraction=6.0: allowed 1 <= .. 5"),
         ({"max_stiffness": 100.0}, r"max_stiffness=100.0: allowed 300 <="),
         ({"activation_tau_s": 0.0}, "activation_tau_s=0.0"),
+        ({"inertia_feedforward": 1.5}, r"inertia_feedforward=1.5: allowed 0 <= .. 1"),
     ],
 )
 def test_hand_parameters_name_their_field_and_range(kwargs: dict[str, float], field: str) -> None:
