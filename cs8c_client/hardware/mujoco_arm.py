@@ -2,11 +2,13 @@
 
 The plant's time stays in here: `write(now, …)` steps the plant until its time has caught up
 with the cell's clock (one period per tick; more after a skipped cycle, as a real arm keeps
-moving while the controller is late: the drive goes on along the last set-point, extrapolated
-at its speed, for up to `EXTRAPOLATE_S`; a longer silence leaves it to the servo's watchdog,
-which stops), then sends what the strain gauges feel to the box over
-the gauge link (emulation only). `read(now)` returns the state the last step left: joints,
-drive set-point, the measured tool tip, and the virtual operator's truth for the telemetry.
+moving while the controller is late: over the missed periods the drive goes on along the last
+set-point, extrapolated at its speed, for up to `EXTRAPOLATE_S`, and the late command takes
+the last step; a longer silence leaves it to the servo's watchdog, which stops), then sends
+what the strain gauges feel to the box over the gauge link (emulation only). `read(now)`
+returns the state at `now`: joints, drive set-point, the measured tool tip, and the virtual
+operator's truth for the telemetry (a late tick first lets the arm go on to `now`, as the
+encoders of a real one would show it).
 
 `step_after_tick` (set by the wiring on the wall clock, together with the sync task's hook):
 `write` only takes the command, and the steps and the gauge send run in `after_tick`,
@@ -52,6 +54,8 @@ class MujocoArm:
         self.extra_steps = 0  # plant steps taken to catch up after skipped cycles
         self._extrapolate = max(0, math.floor(EXTRAPOLATE_S / self._period + 1e-9))
         self._last: tuple[FloatArray, FloatArray] | None = None  # the last (q_ref, qd_ref)
+        self._next: tuple[FloatArray, FloatArray] | None = None  # written, not yet taken
+        self._coasted = 0  # plant steps taken along `_last` since it was written
 
     @property
     def period_s(self) -> float:
@@ -61,6 +65,10 @@ class MujocoArm:
         if self._pending:
             self._take_steps()  # nobody ran after_tick: the state must still be the stepped one
         p = self.plant
+        if self._t0 is not None:  # a late tick: the arm moved on while nobody wrote, see it
+            behind = math.floor((now - self._t0 - p.time) / self._period + 0.5)
+            if behind > 0:
+                self._coast(behind)
         x, y, z = p.data.site_xpos[self._tip_site].tolist()
         op = p.operator
         truth = None
@@ -86,8 +94,7 @@ class MujocoArm:
             self._t0 = now - p.time
         if self._pending:
             self._take_steps()
-        p.command(q_ref, qd_ref)
-        self._last = (q_ref, qd_ref)
+        self._next = (q_ref, qd_ref)
         due = now - self._t0 + self._period  # the plant time this write brings the cell to
         self._pending = max(1, math.floor((due - p.time) / self._period + 0.5))
         if not self.step_after_tick:
@@ -104,14 +111,34 @@ class MujocoArm:
     def _take_steps(self) -> None:
         steps, self._pending = self._pending, 0
         plant = self.plant
+        # A skipped cycle: the missed periods came before this command (the controller was
+        # late), so the drive goes on along the last set-point over them (unless `read` has
+        # already seen it do so); the new command, a period ahead of the late tick, takes the
+        # last step. (Taken first, a position-mode set-point ran all the missed periods' way
+        # in one step and then past the plan: a speed spike and a back swing at each late tick.)
+        self._coast(steps - 1)
+        nxt = self._next
+        if nxt is not None:
+            plant.command(*nxt)
+            self._last, self._next = nxt, None
+            self._coasted = 0
         plant.step()
-        for k in range(1, steps):  # a skipped cycle: along the last set-point, for a while
-            if self._last is not None and k <= self._extrapolate:
-                q_ref, qd_ref = self._last
+        self._gauge_due = True
+
+    def _coast(self, steps: int) -> None:
+        """``steps`` plant periods with no new command: along the last set-point at its speed
+        for up to `EXTRAPOLATE_S` since it was written, then the servo's own hold."""
+        plant, last = self.plant, self._last
+        for _ in range(steps):
+            self._coasted += 1
+            k = self._coasted
+            if last is not None and k <= self._extrapolate:
+                q_ref, qd_ref = last
                 plant.command(q_ref + (k * self._period) * qd_ref, qd_ref)
             plant.step()
-        self.extra_steps += steps - 1
-        self._gauge_due = True
+        self.extra_steps += max(steps, 0)
+        if steps > 0:
+            self._gauge_due = True
 
     async def send_gauge(self) -> None:
         """Send what the gauges feel now to the box (emulation only; no link, no send)."""

@@ -288,6 +288,7 @@ class Cs8cMotion:
                 self._mode = MotionMode.POSITION
                 self._pos.q_rest = self._vel.q.copy()
                 self._pos.q_cmd = self._vel.q.copy()
+                self._pos.t_cmd = now + period
         self._q_cmd = q
         self._qd_cmd = qd
         return q.copy(), qd.copy()

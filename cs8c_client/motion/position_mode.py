@@ -82,12 +82,18 @@ def _reach_u(prev: Move, nxt: Move) -> float:
     return nxt.path.u_at_distance(reach)
 
 
+#: The longest interval between two set-points a mean speed is taken over (s); after a longer
+#: silence the drive's watchdog has stopped the arm, and the speed is that of one period.
+MAX_SPAN_S = 0.1
+
+
 class PositionMode:
     """The motion queue and its executor. Commanded joints start at q_start (rad)."""
 
     def __init__(self, q_start: FloatArray, queue_size: int) -> None:
         self.q_rest = np.array(q_start, dtype=np.float64)
         self.q_cmd = self.q_rest.copy()
+        self.t_cmd: float | None = None  # the time q_cmd is the set-point for (s)
         self.queue: deque[Move] = deque()
         self.active: list[Move] = []
         self.queue_size = queue_size
@@ -189,6 +195,12 @@ class PositionMode:
         self.active = still
         if not self.active:
             q = self.q_rest.copy()
-        qd = (q - self.q_cmd) / period
+        # the mean speed since the last set-point: after a skipped cycle that is two periods
+        # back, and q / period would command twice the plan's speed (the drive feeds it forward)
+        dt = period if self.t_cmd is None else t_eval - self.t_cmd
+        if not period <= dt <= MAX_SPAN_S:
+            dt = period
+        qd = (q - self.q_cmd) / dt
         self.q_cmd = q
+        self.t_cmd = t_eval
         return q.copy(), qd

@@ -60,3 +60,44 @@ async def test_a_long_silence_is_left_to_the_servo_watchdog() -> None:
     q_set = arm.plant.q_setpoint
     travelled = np.abs(q_set - q).max()
     assert travelled < np.abs(QD).max() * (EXTRAPOLATE_S + 3 * PERIOD)  # it did not run on
+
+
+async def _planned_arm(ticks: int) -> tuple[MujocoArm, float]:
+    """Position mode along a planned joint line q(t) = q0 + QD t (a replay's movel, say): each
+    write is the plan's set-point one period ahead of its tick."""
+    arm = MujocoArm(Plant(control_period=PERIOD))
+    arm.set_command_mode(CommandMode.POSITION)
+    q0 = arm.read(0.0).q_setpoint
+    now = 0.0
+    for _ in range(ticks):
+        await arm.write(now, q0 + (now + PERIOD) * QD, QD)
+        now += PERIOD
+    arm.q0 = q0  # type: ignore[attr-defined]
+    return arm, now
+
+
+@pytest.mark.parametrize("skipped", [1, 3])
+async def test_a_skipped_cycle_in_position_mode_stays_on_the_plan(skipped: int) -> None:
+    """The missed periods came before the late tick's command: the drive goes on along the last
+    set-point over them, and the new one (the plan a period after the late tick) takes the last
+    step. Taking the new set-point first ran the set-point (skipped + 1) periods ahead in one
+    step and then past the plan, and the next tick pulled it back: a speed spike and a back
+    swing at each late tick (the wall-clock replay's corner spikes, 250-500 mm/s)."""
+    late, now = await _planned_arm(100)
+    q0 = late.q0  # type: ignore[attr-defined]
+    assert late.extra_steps == 0
+    now += skipped * PERIOD  # the late arm's tick came `skipped` periods late
+    # the late tick reads the arm where it is: it went on along the plan while nobody wrote
+    assert np.allclose(late.read(now).q_setpoint, q0 + now * QD, atol=1e-9)
+    speeds = []
+    for _ in range(5):
+        before = late.plant.q_setpoint
+        await late.write(now, q0 + (now + PERIOD) * QD, QD)
+        after = late.plant.q_setpoint
+        speeds.append(np.abs(after - before).max())
+        now += PERIOD
+        # on the plan at every tick: where the plan is at the plant's time
+        assert np.allclose(after, q0 + late.plant.time * QD, atol=1e-9)
+    assert late.extra_steps == skipped
+    planned = np.abs(QD).max() * PERIOD
+    assert speeds == pytest.approx([planned] * 5, rel=1e-6)  # each period at the plan's pace

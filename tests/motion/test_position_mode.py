@@ -312,3 +312,23 @@ def test_val3_unit_entry_points(kin: Tx90Kinematics) -> None:
     m.movej_deg(np.degrees(kin.q_home).tolist())
     _run(m, 0.0)
     assert m.herej_deg() == pytest.approx(np.degrees(kin.q_home), abs=1e-9)
+
+
+def test_after_a_skipped_tick_the_speed_command_is_the_plans(kin: Tx90Kinematics) -> None:
+    """A late tick (the sync task skipped a cycle) commands q at now + period; the mean speed
+    it sends is over the time since the last set-point (two periods), not q / one period: that
+    was twice the plan's speed, which the drive feeds forward (a jolt at each late replay tick)."""
+    T0 = kin.fk(kin.q_home)
+    m = Cs8cMotion(kin, kin.q_home)
+    m.movel(_shifted(T0, dy=0.1), MDesc(tvel=50.0))  # 2 s at 50 mm/s
+    t = 0.0
+    for _ in range(200):  # well into the constant-speed part
+        q_prev, qd = m.tick(t, DT)
+        t += DT
+    assert np.abs(qd).max() > 0.01  # moving
+    t += DT  # the deadline at t is skipped
+    q, qd_late = m.tick(t, DT)
+    np.testing.assert_allclose(qd_late, (q - q_prev) / (2 * DT))
+    np.testing.assert_allclose(qd_late, qd, rtol=0.02)  # the plan's speed, about
+    _, qd_next = m.tick(t + DT, DT)
+    np.testing.assert_allclose(qd_next, qd, rtol=0.02)
