@@ -76,17 +76,21 @@ Why a mass-damper and not the paper's PI (the loop algebra; numbers for this cel
 The velocity state is continuous through any change of M and D; inside the dead band the twist
 also decays with ``release_tau_s`` (a brake, like the PI's integral decay) and is snapped to
 zero below the rest speed, so a released handle brings the arm to a true stop within a few
-hundred ms. That release brake starts at once for a tool slower than ``release_speed_mps``
-(0.04 m/s: the operator lets go of a tool that is nearly still) and otherwise only after
-``release_hold_s`` (0.12 s) inside the dead band. Wherever the operator's pull turns into a
-brake (each corner) the force passes through the dead band for a few ticks at full speed; a
-release brake there dropped the commanded speed by ~8 % per tick (140 -> 100 mm/s in two
-ticks at K 300 / D 2 / +4 ms), an acceleration of the tool and the hand behind the sensor that
-the sensor read as a 2-3 N jolt; the loop answered it and the grip's mode rang into the wall
-(the last protective stops of the K 300 / D 2 grips, and their > 20 Hz share). Measured on the
+hundred ms. That release brake starts at once for a tool slower than ``release_speed_mps`` (0.04
+m/s: the operator lets go of a tool that is nearly still; the speed low-passed at
+``hf_corner_hz``, the admittance's w, so a tool still ringing in place after the release counts
+as still) and otherwise only after ``release_hold_s`` (0.12 s) inside the dead band. Wherever
+the operator's pull turns into a brake (each corner) the force passes through the dead band for
+a few ticks at full speed; a release brake there dropped the commanded speed by ~8 % per tick
+(140 -> 100 mm/s in two ticks at K 300 / D 2 / +4 ms), an acceleration of the tool and the hand
+behind the sensor that the sensor read as a 2-3 N jolt; the loop answered it and the grip's mode
+rang into the wall (the last protective stops of the K 300 / D 2 grips, and their > 20 Hz
+share). Measured on the
 stability map (216 points, bench/bench_stability_map.py): stable 175 -> 184, > 1 % chatter at
 0/+4 ms 26 -> 8 points, drift after release max 1.12 -> 0.42 mm; the nominal hand's chatter
-0.3 -> 0.005 %, its drift 0.003 -> 0.004 mm. The cost: a handle let go of at 0.2 m/s coasts
+0.3 -> 0.005 %, its drift 0.003 -> 0.004 mm. Judged on the instantaneous speed instead of w,
+a stiff grip still ringing when let go of never got the brake (K 5000 / D 10 / 3 kg / +12 ms:
+1.35 mm of drift; 0.01 mm with w). The cost: a handle let go of at 0.2 m/s coasts
 ~21 mm instead of ~11 mm (tests/control/test_control_admittance.py); the enabling switch, not
 this brake, is what stops the arm for safety (app/enabling.py).
 
@@ -282,7 +286,7 @@ class AdmittanceController:
             if quiet and quiet_s[part] < hold:
                 # a force passing through the dead band at speed (a pull turning into a
                 # brake) is not a release: that needs a slow tool or release_hold_s of quiet
-                x, y, z = (v_old[i] for i in idx)
+                x, y, z = (w_old[i] for i in idx)
                 quiet = x * x + y * y + z * z < self._release_speed2[part]
             for i in idx:
                 v, w, e = v_old[i], w_old[i], error[i]

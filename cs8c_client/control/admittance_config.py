@@ -43,8 +43,9 @@ class VirtualDynamicsConfig:
     damping B, N·m·s/rad (0.01..200); rot_hf_damping_nmspr: B_hf, N·m·s/rad (0..200);
     release_tau_s: inside the dead band the twist also decays with this time constant, s
     (0.005..5), so a released handle stops the arm. It starts at once if the tool is slower
-    than release_speed_mps (m/s, 0..1; rotation: the same at a 0.1 m lever, rad/s), else only
-    after release_hold_s (s, 0..1) inside the dead band: wherever the operator's pull turns
+    than release_speed_mps (m/s, 0..1, on the speed low-passed at hf_corner_hz; rotation: the
+    same at a 0.1 m lever, rad/s), else only after release_hold_s (s, 0..1) inside the dead
+    band: wherever the operator's pull turns
     into a brake the force passes through the dead band for a few ticks at speed, and a
     velocity step there accelerates the tool and the hand behind the sensor, a jolt that the
     sensor reads and the loop answers (see admittance.py). The monitor raises D (and B in

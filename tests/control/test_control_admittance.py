@@ -131,6 +131,24 @@ def test_a_force_passing_through_the_dead_band_at_speed_is_not_a_release() -> No
     assert at_once[-1] < 0.75 * default[-1]
 
 
+def test_a_tool_oscillating_in_place_is_a_release_at_once() -> None:
+    """The release test reads the tool's speed low-passed at hf_corner_hz (the admittance's w):
+    a tool swinging about one place (fast now, no mean motion: a stiff grip let go of while
+    the loop still rings) is braked at once; the same speed with the mean motion of a pull
+    is not. Read from the instantaneous speed, a ringing tool never got the brake: at K 5000 /
+    D 10 / 3 kg / +12 ms on the stability map it drifted 1.35 mm after the release (0.01 now)."""
+    out = {}
+    for mean in (0.005, 0.06):  # m/s: swinging in place / moving on
+        ctrl = AdmittanceController(_cfg(brake_damping_nspm=0.0), T_S_T=np.eye(4))
+        ctrl.update(0.0, T, _pull(0.0))
+        ctrl.state.v_T = np.array([0.06, 0.0, 0.0, 0.0, 0.0, 0.0])
+        ctrl.state.w_T = np.array([mean, 0.0, 0.0, 0.0, 0.0, 0.0])
+        out[mean] = float(ctrl.update(T, T, _pull(0.0)).v_T[0])
+    release = math.exp(-T / VirtualDynamicsConfig().release_tau_s)
+    assert out[0.005] < release * out[0.06] * 1.01  # braked (and pulled back by w a little)
+    assert out[0.06] > 0.95 * 0.06  # the mass-damper alone
+
+
 def test_the_brake_damps_a_deceleration_and_leaves_a_pull_alone() -> None:
     """The operator's force opposing the motion (F·v < 0) adds D_b (brake_damping_nspm): the
     tool slows down sooner than with the plain mass-damper; a pull along the motion is rendered
