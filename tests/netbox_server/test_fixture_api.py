@@ -73,10 +73,12 @@ async def test_the_load_is_set_ramped_and_played_at_run_time(netbox: NetBoxEmula
     np.testing.assert_allclose(await wrench_now(netbox), LOAD, atol=1e-6)
     await netbox.set_wrench((1, 2, 3, 0, 0, 0))
     np.testing.assert_allclose(await wrench_now(netbox), (1, 2, 3, 0, 0, 0), atol=1e-6)
-    await netbox.ramp((1, 2, 13, 0, 0, 0), over_s=0.05)
-    fz = [MINI45_SI_145_5.counts_to_si(r.counts)[2] for r in await stream(netbox, 1400)]
-    assert fz[0] < 3.5 and fz[-1] == pytest.approx(13.0, abs=1e-6)  # 0.2 s at 7 kHz
-    assert np.all(np.diff(fz) >= -1e-9) and any(4.0 < x < 12.0 for x in fz)  # a straight line
+    # a ramp long enough that the stream, started right after, sees most of it even on a
+    # loaded machine (over 50 ms it once began after the ramp had ended)
+    await netbox.ramp((1, 2, 13, 0, 0, 0), over_s=0.3)
+    fz = [MINI45_SI_145_5.counts_to_si(r.counts)[2] for r in await stream(netbox, 3500)]
+    assert fz[0] < 10.0 and fz[-1] == pytest.approx(13.0, abs=1e-6)  # 0.5 s at 7 kHz
+    assert np.all(np.diff(fz) >= -1e-9) and any(10.5 < x < 12.5 for x in fz)  # a straight line
     rows = np.array([[0.0] * 6, [0.0, 0.0, 5.0, 0.0, 0.0, 0.0]])
     await netbox.play_profile(Profile(t=np.array([0.0, 0.2]), w_S=rows))
     first = await wrench_now(netbox)
