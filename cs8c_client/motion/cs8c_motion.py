@@ -36,6 +36,12 @@ class MotionMode(Enum):
     STOPPING_VELOCITY = "stopping_velocity"  # resetMotion() from velocity mode, decelerating
 
 
+#: The longest gap between two ticks the command goes on along its last speed (s), as long as
+#: the drive interpolates its set-point (hardware/mujoco_arm.py EXTRAPOLATE_S); after a longer
+#: silence its watchdog has stopped the arm.
+COAST_MAX_S = 0.05
+
+
 class Cs8cMotion:
     """VAL3 motion instructions over a kinematic model (e.g. sim.kinematics.Tx90Kinematics)."""
 
@@ -278,11 +284,14 @@ class Cs8cMotion:
         if period <= 0.0:
             raise ValueError(f"period={period}: allowed > 0 s")
         self._last_period = period
+        late = now - self._t_next  # > 0: periods without a tick before this one
         self._t_next = now + period
         if self._mode is MotionMode.POSITION:
             q, qd = self._pos.tick(now, period)
         else:
             assert self._vel is not None
+            if late > 1e-9:
+                self._vel.coast(min(late, COAST_MAX_S))
             q, qd = self._vel.tick(period)
             if self._mode is MotionMode.STOPPING_VELOCITY and self._vel.at_rest:
                 self._mode = MotionMode.POSITION

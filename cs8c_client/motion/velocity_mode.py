@@ -68,6 +68,7 @@ class VelocityMode:
         self._any_locked = bool(np.any(self.locked))
         self.q = np.array(q_start, dtype=np.float64)
         self.qd = np.zeros(6) if qd_start is None else np.array(qd_start, dtype=np.float64)
+        self._qd_mean = self.qd.copy()  # the mean speed of the last period (rad/s)
         self._frame_kin = frame_kin if frame_kin is not None else FrameKinematics(kin, cfg.frame)
         self.T_ref = kin.fk(self.q, cfg.frame)  # pose at mode entry (lock reference)
         self._R_E_inv = np.ascontiguousarray(self.T_ref[:3, :3].T)
@@ -162,7 +163,18 @@ class VelocityMode:
             qd_mean.append((qn - qj) / period)
         self.q = np.array(q_new)
         self.qd = np.array([0.0 if abs(v) < 1e-12 else v for v in qd_new])
+        self._qd_mean = np.array(qd_mean)
         return np.array(q_new), np.array(qd_mean)
+
+    def coast(self, seconds: float) -> None:
+        """Periods that got no tick (the task was late): the drive went on along the last
+        set-point at its mean speed (hardware/mujoco_arm.py), so the commanded joints go on
+        with it; else every skipped cycle left the command a period behind the arm, and what
+        herej() reports (the recording, the replay's path) drifted off the tool."""
+        if seconds <= 0.0 or not np.any(self._qd_mean):
+            return
+        q = self.q + self._qd_mean * seconds
+        self.q = np.minimum(np.maximum(q, self._q_min_f), self._q_max_f)
 
     def pose(self) -> FloatArray:
         """T_B_frame at the commanded joints q (4x4, m), from the shared pose cache."""

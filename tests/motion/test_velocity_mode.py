@@ -145,3 +145,23 @@ def test_mode_switching(kin: Tx90Kinematics) -> None:
             break
     assert m.mode.value == MotionMode.POSITION.value  # (mypy narrows the earlier check)
     assert m.herej() == pytest.approx(kin.q_home, abs=1e-9)
+
+
+@pytest.mark.parametrize("skipped", [1, 3])
+def test_a_skipped_tick_leaves_the_command_with_the_arm(kin: Tx90Kinematics, skipped: int) -> None:
+    """A late tick (the sync task skipped cycles): the drive went on along its last set-point
+    over the missed periods, and so does the command, so herej() (what the recording stores
+    and the replay follows) stays with the arm. Integrated one period per tick, every skip left
+    the command a period behind: on the wall clock, 70 overruns drifted a taught side 2.5 mm
+    into the workpiece and the replay pressed the stylus on the wall at 90 N."""
+    cmd = [50.0, 0.0, 0.0, 0.0, 0.0, 0.0]  # mm/s along tool x, at a steady speed
+    steady, late = Cs8cMotion(kin, kin.q_home), Cs8cMotion(kin, kin.q_home)
+    for m in (steady, late):
+        m.vel_tool(MDesc())
+        _run(m, 250, cmd)
+    t = 250 * DT
+    _run(steady, skipped + 1, cmd, t0=t)  # every deadline ticks
+    late.set_vel_cmd(cmd)
+    late.tick(t + skipped * DT, DT)  # the first `skipped` deadlines did not
+    # (to second order: the coast is straight in joint space, the ticks along the tool line)
+    np.testing.assert_allclose(late.herej(), steady.herej(), rtol=0, atol=2e-5)
