@@ -85,14 +85,13 @@ a few ticks at full speed; a release brake there dropped the commanded speed by 
 (140 -> 100 mm/s in two ticks at K 300 / D 2 / +4 ms), an acceleration of the tool and the hand
 behind the sensor that the sensor read as a 2-3 N jolt; the loop answered it and the grip's mode
 rang into the wall (the last protective stops of the K 300 / D 2 grips, and their > 20 Hz
-share). Measured on the
-stability map (216 points, bench/bench_stability_map.py): stable 175 -> 184, > 1 % chatter at
-0/+4 ms 26 -> 8 points, drift after release max 1.12 -> 0.42 mm; the nominal hand's chatter
-0.3 -> 0.005 %, its drift 0.003 -> 0.004 mm. Judged on the instantaneous speed instead of w,
-a stiff grip still ringing when let go of never got the brake (K 5000 / D 10 / 3 kg / +12 ms:
-1.35 mm of drift; 0.01 mm with w). The cost: a handle let go of at 0.2 m/s coasts
-~21 mm instead of ~11 mm (tests/control/test_control_admittance.py); the enabling switch, not
-this brake, is what stops the arm for safety (app/enabling.py).
+share). Measured on the stability map (216 points, bench/bench_stability_map.py): stable 175 ->
+184, > 1 % chatter at 0/+4 ms 26 -> 8 points, drift after release max 1.12 -> 0.42 mm; the
+nominal hand's chatter 0.3 -> 0.005 %, its drift 0.003 -> 0.004 mm. Judged on the instantaneous
+speed instead of w, a stiff grip still ringing when let go of never got the brake (K 5000 / D 10
+/ 3 kg / +12 ms: 1.35 mm of drift; 0.01 mm with w). The cost: a handle let go of at 0.2 m/s
+coasts ~21 mm instead of ~11 mm (tests/control/test_control_admittance.py); the enabling switch,
+not this brake, is what stops the arm for safety (app/enabling.py).
 
 An optional damper on velocity changes only (``hf_damping_nspm``, off by default: it cost more
 lag than it saved in the sweeps) is part of the discretised dynamics (virtual_dynamics.py).

@@ -45,11 +45,11 @@ class VirtualDynamicsConfig:
     (0.005..5), so a released handle stops the arm. It starts at once if the tool is slower
     than release_speed_mps (m/s, 0..1, on the speed low-passed at hf_corner_hz; rotation: the
     same at a 0.1 m lever, rad/s), else only after release_hold_s (s, 0..1) inside the dead
-    band: wherever the operator's pull turns
-    into a brake the force passes through the dead band for a few ticks at speed, and a
-    velocity step there accelerates the tool and the hand behind the sensor, a jolt that the
-    sensor reads and the loop answers (see admittance.py). The monitor raises D (and B in
-    proportion) and M (and J in proportion) above these bases and brings them back.
+    band: wherever the operator's pull turns into a brake the force passes through the dead
+    band for a few ticks at speed, and a velocity step there accelerates the tool and the hand
+    behind the sensor, a jolt that the sensor reads and the loop answers (see admittance.py).
+    The monitor raises D (and B in proportion) and M (and J in proportion) above these bases and
+    brings them back.
     brake_damping_nspm: D_b, damping added to the translation while the operator's force
     opposes the motion (they mean to slow down), N·s/m (0..2000, 0 = off); brake_power_w: the
     opposing power F·v at which all of D_b applies, W (1e-4..10); brake_tau_s: time constant of

@@ -26,15 +26,18 @@ import math
 from cs8c_client.hardware.arm import ArmState, CommandMode, FloatArray, OperatorTruth
 from cs8c_client.hardware.gauge_link import GaugeLink
 from cs8c_client.hardware.registry import HardwareSpec
+from cs8c_client.motion.cs8c_motion import COAST_MAX_S
 from sim.plant import Plant
 
 __all__ = ["EXTRAPOLATE_S", "MujocoArm"]
 
-#: How long a skipped cycle's steps go on along the last set-point (s). Without it a drive
-#: holding the last position (velocity mode: a zero speed) stops the arm within one period: at
-#: 140 mm/s that is ~35 m/s² on the tool, which the wrist sensor reads as a 39 N jolt (seen on
-#: the wall clock after a 9 ms stall: a transducer-saturation stop). A real drive interpolates.
-EXTRAPOLATE_S = 0.05
+#: How long a skipped cycle's steps go on along the last set-point (s): the window the CS8C
+#: motion layer's command coasts over too (one value, so herej() stays with the arm). Without it
+#: a drive holding the last position (velocity mode: a zero speed) stops the arm within one
+#: period: at 140 mm/s that is ~35 m/s² on the tool, which the wrist sensor reads as a 39 N jolt
+#: (seen on the wall clock after a 9 ms stall: a transducer-saturation stop). A real drive
+#: interpolates.
+EXTRAPOLATE_S = COAST_MAX_S
 
 
 class MujocoArm:
@@ -128,6 +131,8 @@ class MujocoArm:
     def _coast(self, steps: int) -> None:
         """``steps`` plant periods with no new command: along the last set-point at its speed
         for up to `EXTRAPOLATE_S` since it was written, then the servo's own hold."""
+        if steps <= 0:
+            return
         plant, last = self.plant, self._last
         for _ in range(steps):
             self._coasted += 1
@@ -136,9 +141,8 @@ class MujocoArm:
                 q_ref, qd_ref = last
                 plant.command(q_ref + (k * self._period) * qd_ref, qd_ref)
             plant.step()
-        self.extra_steps += max(steps, 0)
-        if steps > 0:
-            self._gauge_due = True
+        self.extra_steps += steps
+        self._gauge_due = True
 
     async def send_gauge(self) -> None:
         """Send what the gauges feel now to the box (emulation only; no link, no send)."""

@@ -36,9 +36,9 @@ class MotionMode(Enum):
     STOPPING_VELOCITY = "stopping_velocity"  # resetMotion() from velocity mode, decelerating
 
 
-#: The longest gap between two ticks the command goes on along its last speed (s), as long as
-#: the drive interpolates its set-point (hardware/mujoco_arm.py EXTRAPOLATE_S); after a longer
-#: silence its watchdog has stopped the arm.
+#: The longest gap between two ticks the command goes on along its last speed (s): as long as
+#: the drive interpolates its set-point (the emulated one, hardware/mujoco_arm.py, takes this
+#: value); after a longer silence its watchdog has stopped the arm.
 COAST_MAX_S = 0.05
 
 
