@@ -128,6 +128,10 @@ class MonitorConfig:
     max_damping_nspm / max_mass_kg: ceilings of the adapted values (>= the bases).
     hold_s: how long the index must stay below half its threshold before recovery starts, s
         (0..30); recover_tau_s: time constant of the return to the base values, s (0.05..120).
+    transient_tau_s: averaging time of the fast band's short energy, s (0.002..energy_tau_s);
+    transient_ratio: the fast band adds mass only while its short energy is at least this
+        fraction of its energy over ``energy_tau_s`` (0..1; 0: always), i.e. while the band is
+        not dying away on its own (an impact), see stability_monitor.py.
     """
 
     enabled: bool = True
@@ -144,6 +148,8 @@ class MonitorConfig:
     max_mass_kg: float = 12.0
     hold_s: float = 0.3
     recover_tau_s: float = 1.0
+    transient_tau_s: float = 0.01
+    transient_ratio: float = 0.5
 
     def __post_init__(self) -> None:
         if not isinstance(self.enabled, bool):
@@ -167,6 +173,10 @@ class MonitorConfig:
         _check_range("MonitorConfig.max_mass_kg", self.max_mass_kg, 0.5, 100.0, "kg")
         _check_range("MonitorConfig.hold_s", self.hold_s, 0.0, 30.0, "s")
         _check_range("MonitorConfig.recover_tau_s", self.recover_tau_s, 0.05, 120.0, "s")
+        _check_range(
+            "MonitorConfig.transient_tau_s", self.transient_tau_s, 0.002, self.energy_tau_s, "s"
+        )
+        _check_range("MonitorConfig.transient_ratio", self.transient_ratio, 0.0, 1.0, "")
 
 
 @dataclass(frozen=True, slots=True)

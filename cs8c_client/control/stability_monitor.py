@@ -46,7 +46,15 @@ the band with the larger excess relative to its threshold): more damping removes
 the delay costs the hand-spring loop, more mass lowers the admittance's gain at high frequency
 (where the delays have turned the phase around), i.e. "raise damping / lower gain". Both change
 only the admittance's coefficients, never its velocity state, so the commanded velocity stays
-continuous: the arm gets heavier, it is never stopped. Once both bands have stayed quiet (below
+continuous: the arm gets heavier, it is never stopped. The fast band adds mass only while its
+energy over ``transient_tau_s`` (10 ms) is at least ``transient_ratio`` (half) of that over
+``energy_tau_s``: an oscillation of the loop is sustained or growing, while the stylus striking
+the wall is one broadband transient that dies away by itself, and a band energy averaged over 40
+ms stays above its threshold ~0.2 s after a single 9 N sample. Read as chatter, each bounce
+made the arm heavier for seconds, which slows a soft grip's hand mode and lowers its damping
+ratio: K 100 / D 2 / 3 kg / +4 ms on the stability map went from 1.8 to 6 kg in 0.2 s after
+one bounce, and the stylus then drifted into the wall along the next side (a transducer-
+saturation stop); gated, 3.75 kg and no stop. Once both bands have stayed quiet (below
 QUIET of their thresholds, or the slow band passive) for ``hold_s``, the values relax back to
 the bases with ``recover_tau_s``.
 """
@@ -70,6 +78,7 @@ class StabilityMonitor:
         "_a_hi",
         "_a_lo",
         "_a_p",
+        "_a_t",
         "_base_damping",
         "_base_mass",
         "_cfg",
@@ -88,6 +97,7 @@ class StabilityMonitor:
         "_vb_lo2",
         "damping",
         "fast_energy",
+        "fast_energy_short",
         "mass",
         "quiet_s",
         "slow_energy",
@@ -115,12 +125,14 @@ class StabilityMonitor:
         self.slow_energy = 0.0
         self.slow_energy_long = 0.0
         self.fast_energy = 0.0
+        self.fast_energy_short = 0.0
         self.slow_power = 0.0
         self.quiet_s = 0.0
         self.triggers = 0  # ticks on which a band was above its threshold
         self._primed = False
         self._period = math.nan
-        self._a_lo = self._a_hi = self._a_fast = self._a_e = self._a_p = self._decay = 0.0
+        self._a_lo = self._a_hi = self._a_fast = self._a_e = self._a_p = self._a_t = 0.0
+        self._decay = 0.0
 
     @property
     def slow_rms(self) -> float:
@@ -140,6 +152,7 @@ class StabilityMonitor:
         self.slow_energy = 0.0
         self.slow_energy_long = 0.0
         self.fast_energy = 0.0
+        self.fast_energy_short = 0.0
         self.slow_power = 0.0
 
     def _coefficients(self, period: float) -> None:
@@ -150,6 +163,7 @@ class StabilityMonitor:
         self._a_fast = -math.expm1(-2.0 * math.pi * cfg.fast_cutoff_hz * period)
         self._a_e = -math.expm1(-period / cfg.energy_tau_s)
         self._a_p = -math.expm1(-period / cfg.power_tau_s)
+        self._a_t = -math.expm1(-period / cfg.transient_tau_s)
         self._decay = math.exp(-period / cfg.recover_tau_s)
         self._period = period
 
@@ -202,6 +216,7 @@ class StabilityMonitor:
         a_e = self._a_e
         self.slow_energy += a_e * (slow - self.slow_energy)
         self.fast_energy += a_e * (fast - self.fast_energy)
+        self.fast_energy_short += self._a_t * (fast - self.fast_energy_short)
         self.slow_power += self._a_p * (power - self.slow_power)
         self.slow_energy_long += self._a_p * (slow - self.slow_energy_long)
         cfg = self._cfg
@@ -221,8 +236,11 @@ class StabilityMonitor:
             # the other, and the wrong remedy hurts (mass slows a stiff grip's mode further,
             # damping only makes the person pull harder against chatter)
             if excess_fast / cfg.fast_threshold_n >= excess_slow / cfg.slow_threshold_n:
-                m = self.mass + cfg.mass_rate * excess_fast * period
-                self.mass = min(m, cfg.max_mass_kg)
+                # an oscillation of the loop is sustained or growing; an impact dies away by
+                # itself: no mass for a band whose short energy has fallen below its mean
+                if self.fast_energy_short >= cfg.transient_ratio * self.fast_energy:
+                    m = self.mass + cfg.mass_rate * excess_fast * period
+                    self.mass = min(m, cfg.max_mass_kg)
             else:
                 d = self.damping + cfg.damping_rate * excess_slow * period
                 self.damping = min(d, cfg.max_damping_nspm)

@@ -149,3 +149,30 @@ def test_a_large_slow_oscillation_is_damped_whatever_the_sign_of_its_power() -> 
     assert _fed_oscillation(5.0) > 50.0  # ~2.3 N RMS in the band > 4 x 0.35 N
     assert _fed_oscillation(5.0, slow_unconditional=1000.0) == 10.0  # the sign check alone
     assert _fed_oscillation(1.5) == 10.0  # tremor-sized (~0.7 N RMS): the person's
+
+
+def _impact_mass(**monitor: float) -> float:
+    """The monitor alone, fed a steady 3 N pull that an impact of the stylus on the wall
+    interrupts once (a spike of 9 N in one 4 ms sample, then a 40 Hz ring decaying in ~20 ms:
+    the shape of the stability map's wall bounces); the most mass it adds (kg)."""
+    from cs8c_client.control.stability_monitor import StabilityMonitor
+
+    mon = StabilityMonitor(MonitorConfig(**monitor), base_damping=10.0, base_mass=1.5)
+    most = 0.0
+    for k in range(round(1.0 / T)):
+        t = k * T - 0.5
+        hit = 9.0 if k == round(0.5 / T) else 0.0
+        ring = -2.0 * math.exp(-t / 0.02) * math.cos(2 * math.pi * 40.0 * t) if t > 0 else 0.0
+        mon.update(T, (3.0 + hit + ring, 0.0, 0.0), (0.05, 0.0, 0.0))
+        most = max(most, mon.mass - 1.5)
+    return most
+
+
+def test_an_impact_that_dies_away_by_itself_adds_little_mass() -> None:
+    """A loop oscillation is sustained or growing; an impact decays on its own. Made heavier for
+    every bounce, a soft grip's slow mode got slower and less damped (K 100 / D 2 / 3 kg / +4 ms
+    on the stability map: 6 kg after one bounce, then the stylus drifted into the wall)."""
+    assert _impact_mass(transient_ratio=0.0) > 1.0  # every tick above the threshold: 1.07 kg
+    assert _impact_mass() < 0.6  # only while the bounce itself lasts: 0.51 kg
+    # a sustained chatter of the same band still adds mass at the full rate: see
+    # test_injected_chatter_adds_mass_smoothly_and_recovers
