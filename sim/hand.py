@@ -16,7 +16,17 @@ spring-damper::
   hand pushing a held arm would otherwise wind itself up to the force limit;
 * co-contraction at corners multiplies it by up to ``max_cocontraction`` (the issue asks for
   "up to 4-5x"; I found no source figure I could check for that factor, so it is a parameter);
-  force and co-contraction together never exceed that factor;
+  force and co-contraction together never exceed that factor. It stiffens the hand *across*
+  the direction of motion, not along it (``cocontraction_along``, default 0): people tune
+  their endpoint stiffness selectively, to the direction of the instability (Burdet, Osu,
+  Franklin, Milner & Kawato 2001, Nature 414:446-449: "selective control of impedance
+  geometry"; Kadiallah et al. 2011, J. Neurophysiol.: "without superfluous stiffness in other
+  directions"); here, at a corner, that is off the line towards or away from the wall. The
+  sources are not unanimous: Selen, Franklin & Wolpert (2009, J. Neurosci. 29:12606) found
+  stiffness rising mainly *parallel* to a curved surface the hand pushed on, a force task
+  unlike tracing. Isotropic, a soft grip trailing 25 mm at a corner (K 100 N/m) had its pull
+  doubled by the stiffening, which yanked a 3 kg hand to 0.2 m/s, over the corner and back
+  into the wall (the stability map's +8 ms corner);
 * ``K_eff`` never exceeds ``max_stiffness``; damping follows stiffness as ``D0 sqrt(K_eff / K0)``
   (a constant damping ratio for a fixed mass: Dolan, Friedman & Nagurka 1993, IEEE SMC
   23(3):698-709, report that joint damping is related to both joint stiffness and inertia);
@@ -60,7 +70,8 @@ class HandImpedance:
     stiffness factor at full co-contraction (1..5); max_stiffness: cap on K_eff, N/m (>= K0,
     <= 20000); activation_tau_s: activation lag, s (0.005..1); inertia_feedforward: the share
     of their own arm's inertia along the intended path the person's command carries, m_h a_int
-    (0..1; sim/operator.py).
+    (0..1; sim/operator.py); cocontraction_along: the share of the co-contraction that also
+    stiffens the direction of motion (0..1; 0: only across it, 1: every direction alike).
     """
 
     stiffness: float = 300.0
@@ -72,6 +83,7 @@ class HandImpedance:
     max_stiffness: float = 5000.0
     activation_tau_s: float = 0.1
     inertia_feedforward: float = 1.0
+    cocontraction_along: float = 0.0
 
     def __post_init__(self) -> None:
         _check("stiffness", self.stiffness, 0.0, 5000.0, "N/m", open_lo=True)
@@ -83,21 +95,25 @@ class HandImpedance:
         _check("max_stiffness", self.max_stiffness, self.stiffness, 20000.0, "N/m", open_lo=False)
         _check("activation_tau_s", self.activation_tau_s, 0.005, 1.0, "s", open_lo=False)
         _check("inertia_feedforward", self.inertia_feedforward, 0.0, 1.0, "", open_lo=False)
+        _check("cocontraction_along", self.cocontraction_along, 0.0, 1.0, "", open_lo=False)
 
 
 class GripActivation:
-    """K_eff and D_eff of the hand, advanced once per control period (plain floats)."""
+    """K_eff and D_eff of the hand, advanced once per control period (plain floats):
+    ``stiffness``/``damping`` across the direction of motion (and in every direction at rest),
+    ``stiffness_along``/``damping_along`` along it."""
 
     def __init__(self, params: HandImpedance) -> None:
         self.params = params
         self._level = 1.0  # current stiffness factor (activation), 1 = relaxed
-        self.stiffness = params.stiffness
-        self.damping = params.damping
+        self._level_along = 1.0
+        self.stiffness = self.stiffness_along = params.stiffness
+        self.damping = self.damping_along = params.damping
 
     def reset(self) -> None:
-        self._level = 1.0
-        self.stiffness = self.params.stiffness
-        self.damping = self.params.damping
+        self._level = self._level_along = 1.0
+        self.stiffness = self.stiffness_along = self.params.stiffness
+        self.damping = self.damping_along = self.params.damping
 
     def advance(self, dt: float, force_n: float, cocontraction: float) -> None:
         """One period ``dt`` (s) with hand force magnitude ``force_n`` (N) and a co-contraction
@@ -105,10 +121,17 @@ class GripActivation:
         p = self.params
         c = min(max(cocontraction, 0.0), 1.0)
         f = min(force_n, STIFFENING_FORCE_N)
-        wanted = (1.0 + p.force_stiffening * f) * (1.0 + (p.max_cocontraction - 1.0) * c)
-        wanted = min(wanted, p.max_cocontraction)  # both effects together stay within the cap
+        by_force = 1.0 + p.force_stiffening * f
+        cc = p.max_cocontraction - 1.0
+        # both effects together stay within the cap
+        wanted = min(by_force * (1.0 + cc * c), p.max_cocontraction)
+        wanted_along = min(by_force * (1.0 + cc * c * p.cocontraction_along), p.max_cocontraction)
         a = -math.expm1(-dt / p.activation_tau_s)
         self._level += a * (wanted - self._level)
+        self._level_along += a * (wanted_along - self._level_along)
         k = min(p.stiffness * self._level, p.max_stiffness)
         self.stiffness = k
         self.damping = p.damping * math.sqrt(k / p.stiffness)
+        k = min(p.stiffness * self._level_along, p.max_stiffness)
+        self.stiffness_along = k
+        self.damping_along = p.damping * math.sqrt(k / p.stiffness)

@@ -12,7 +12,8 @@ Three parts, kept apart because they run at different rates and mean different t
 * the intrinsic spring-damper of the arm (sim/hand.py): ``F = K_eff (x0 - x) + D_eff (v0 - v)``,
   evaluated at every physics step from the grip's current position and velocity (the hand's
   passive impedance is a mechanical fact, not a neural command, so it must not be held over the
-  4 ms period); its stiffness grows with force and with co-contraction at the corners;
+  4 ms period); its stiffness grows with force and with co-contraction at the corners, which
+  stiffens it across the direction of motion only (``HandImpedance.cocontraction_along``);
 * the hand's effective mass (sim/hand_body.py): a body welded to the handle, so the sensor feels
   its inertia, with its weight carried by the person, not the sensor or the drives. The person
   moves their own arm: the command also carries ``m_h a_int`` along the intended path
@@ -41,7 +42,7 @@ from sim.hand_body import HAND_BODY, HandBody
 from sim.kinematics import Tx90Kinematics
 from sim.min_jerk import Hold, Line, Segment, TimedPath, min_jerk
 from sim.pacing import Pacing, PacingParams
-from sim.steering import SteeringParams, VisualSteering
+from sim.steering import MOVING_MPS, SteeringParams, VisualSteering
 from sim.workpiece import WORKPIECE, RoundedBlock
 
 FloatArray = npt.NDArray[np.float64]
@@ -152,6 +153,9 @@ class VirtualOperator:
         # intended velocity it is differenced from (None: first period of a grip)
         self._ff_f = (0.0, 0.0, 0.0)
         self._v_int_prev: tuple[float, float, float] | None = None
+        # unit direction of the intended motion, the last while the intent rests (zero before
+        # it first moves): co-contraction stiffens the hand across it (sim/hand.py)
+        self._dir_f = (0.0, 0.0, 0.0)
 
     @property
     def timeline(self) -> TaskTimeline | None:
@@ -301,6 +305,7 @@ class VirtualOperator:
             self._steering.reset()
             self._v_int_prev = None
             self._ff_f = (0.0, 0.0, 0.0)
+            self._dir_f = (0.0, 0.0, 0.0)
             if self._hand is not None:
                 if gripping:
                     self._hand.attach(model, data)
@@ -344,6 +349,10 @@ class VirtualOperator:
         p0 = p_int + self.grip_offset_B + self._tremor.offset(t) + self._steering.offset_B
         self._p0_f = (float(p0[0]), float(p0[1]), float(p0[2]))
         self._v0_f = (float(v_int[0]), float(v_int[1]), float(v_int[2]))
+        ux, uy, uz = self._v0_f
+        speed = math.sqrt(ux * ux + uy * uy + uz * uz)
+        if speed > MOVING_MPS:
+            self._dir_f = (ux / speed, uy / speed, uz / speed)
         if self._hand is not None:
             # A person moves their own arm along the path they mean: the command carries the
             # force that accelerates the arm's mass there (an internal model of one's own limb),
@@ -380,12 +389,19 @@ class VirtualOperator:
         )
         _, _, _, vx, vy, vz = self._vel6.tolist()
         dt = t - self._t0
-        k, d = self._activation.stiffness, self._activation.damping
+        act = self._activation
+        k, d = act.stiffness, act.damping
         (px, py, pz), (ux, uy, uz) = self._p0_f, self._v0_f
+        ex, ey, ez = px + dt * ux - gx, py + dt * uy - gy, pz + dt * uz - gz
+        wx, wy, wz = ux - vx, uy - vy, uz - vz
+        # along the direction of motion, the stiffness without the co-contraction's share
+        nx, ny, nz = self._dir_f
+        e_n = (act.stiffness_along - k) * (ex * nx + ey * ny + ez * nz)
+        e_n += (act.damping_along - d) * (wx * nx + wy * ny + wz * nz)
         ax, ay, az = self._ff_f
-        fx = k * (px + dt * ux - gx) + d * (ux - vx) + ax
-        fy = k * (py + dt * uy - gy) + d * (uy - vy) + ay
-        fz = k * (pz + dt * uz - gz) + d * (uz - vz) + az
+        fx = k * ex + d * wx + e_n * nx + ax
+        fy = k * ey + d * wy + e_n * ny + ay
+        fz = k * ez + d * wz + e_n * nz + az
         norm = math.sqrt(fx * fx + fy * fy + fz * fz)
         limit = self.impedance.max_force
         if norm > limit:

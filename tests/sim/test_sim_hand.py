@@ -171,6 +171,45 @@ def test_grip_stiffens_with_force_and_at_corners_within_the_cap() -> None:
     assert stiff.stiffness == 5000.0
 
 
+def _pull_force_B(along_share: float) -> np.ndarray:
+    """The hand force (N, frame B) 0.6 s into a co-contracted pull: the intent runs along +y at
+    20 mm/s from the tip of the held arm (plant in its position hold), the grip offset 2 mm
+    across (+x)."""
+    tip = KIN.fk(KIN.q_home, "tool_tip")[:3, 3]
+    grip = KIN.fk(KIN.q_home, "grip")[:3, 3]
+    start = (float(tip[0]), float(tip[1]), float(tip[2]))
+    op = VirtualOperator(
+        TimedPath((Segment((Line(start=start, end=(start[0], start[1] + 0.02, start[2])),), 1.0),)),
+        grip_offset_B=grip - tip + np.array([0.002, 0.0, 0.0]),
+        impedance=HandImpedance(
+            stiffness=300.0, damping=10.0, mass=0.0, force_stiffening=0.0,
+            max_cocontraction=4.0, cocontraction_along=along_share,
+        ),
+        tremor_amplitude=0.0,
+        steering=SteeringParams(gain=0.0),
+        cocontraction_windows=((0.0, 10.0),),
+    )  # fmt: skip
+    plant = Plant(operator=op)
+    for _ in range(round(0.6 / plant.control_period)):
+        plant.step()
+    return op.last_force_B.copy()
+
+
+def test_co_contraction_stiffens_the_hand_across_its_motion_not_along_it() -> None:
+    """Selective impedance (Burdet et al. 2001): against the stylus leaving the line, not
+    against the tool trailing along it. Isotropic, a soft grip's corner lag had its pull raised
+    4x at once: a yank over the corner."""
+    f = _pull_force_B(0.0)
+    iso = _pull_force_B(1.0)
+    # across: 2 mm at 4 x 300 N/m, both ways
+    assert f[0] == pytest.approx(2.4, rel=0.15)
+    assert iso[0] == pytest.approx(f[0], rel=0.05)
+    # along: the pull to the min-jerk intent 13 mm ahead at the relaxed 300 N/m (~4.2 N with
+    # the damper), not at 4x it (16.8 N)
+    assert f[1] == pytest.approx(4.2, rel=0.1)
+    assert iso[1] > 3.5 * f[1]
+
+
 def test_paper_task_co_contracts_at_the_four_corners() -> None:
     op = paper_task(KIN)
     assert len(op.cocontraction_windows) == 4
@@ -204,6 +243,7 @@ def test_steering_corrects_across_the_path_not_along_it() -> None:
         ({"max_stiffness": 100.0}, r"max_stiffness=100.0: allowed 300 <="),
         ({"activation_tau_s": 0.0}, "activation_tau_s=0.0"),
         ({"inertia_feedforward": 1.5}, r"inertia_feedforward=1.5: allowed 0 <= .. 1"),
+        ({"cocontraction_along": -0.1}, r"cocontraction_along=-0.1: allowed 0 <= .. 1"),
     ],
 )
 def test_hand_parameters_name_their_field_and_range(kwargs: dict[str, float], field: str) -> None:
