@@ -11,6 +11,8 @@ sustained oscillation.
     nice -n 10 .venv/bin/python bench/bench_stability_map.py                 # the full grid
     .venv/bin/python bench/bench_stability_map.py --stiffness 300 2000 --mass 1.5 \\
         --delay-ms 0 4 --trace-s 6                                           # a quick look
+    .venv/bin/python bench/bench_stability_map.py --controllers adaptive-admittance \\
+        --gains "damping_nspm=5"                                             # a gain swept
 
 ``--json FILE`` saves every point's figures.
 """
@@ -30,7 +32,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from cs8c_client.control import ADAPTIVE_ADMITTANCE, PAPER_PI
+from cs8c_client.cli.loop_flags import parse_gains
+from cs8c_client.control import ADAPTIVE_ADMITTANCE, PAPER_PI, ConfigError
 from cs8c_client.tuning.paper_point import PAPER_TRACE_S
 from cs8c_client.tuning.sweep import (
     EXTRA_DELAY_MS,
@@ -200,25 +203,38 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--delay-ms", nargs="+", type=float, default=list(EXTRA_DELAY_MS))
     p.add_argument("--trace-s", type=float, default=PAPER_TRACE_S, help="outline duration (s)")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument(
+        "--gains",
+        default=None,
+        metavar="NAME=VALUE,...",
+        help="override gains of every swept controller by name, as for teach-demo "
+        "(e.g. --controllers adaptive-admittance --gains damping_nspm=5)",
+    )
     p.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
     p.add_argument("--scheduler", default=None, help="Dask scheduler address (tcp://host:port)")
     p.add_argument("--png", type=Path, default=Path("stability_map.png"))
     p.add_argument("--json", type=Path, default=None)
     args = p.parse_args(argv)
 
-    points = grid(
-        args.controllers,
-        stiffness_npm=args.stiffness,
-        hand_mass_kg=args.mass,
-        extra_delay_ms=args.delay_ms,
-        trace_s=args.trace_s,
-        seed=args.seed,
-    )
+    try:
+        points = grid(
+            args.controllers,
+            stiffness_npm=args.stiffness,
+            hand_mass_kg=args.mass,
+            extra_delay_ms=args.delay_ms,
+            trace_s=args.trace_s,
+            seed=args.seed,
+            gains=parse_gains(args.gains),
+        )
+    except (ConfigError, ValueError) as exc:
+        p.error(f"--gains: {exc}" if args.gains else str(exc))
     t0 = time.perf_counter()
     pool = dask_executor(args.scheduler) if args.scheduler else local_pool(args.workers)
     with pool as executor:
         results = run_sweep(points, executor)
     wall = time.perf_counter() - t0
+    if args.gains:
+        print(f"gains of every point: {args.gains}")
     print_table(results)
     print(f"\n{len(results)} points in {wall:.0f} s")
     for ctrl, s in summary(results).items():

@@ -66,7 +66,9 @@ def add_loop_arguments(p: argparse.ArgumentParser) -> None:
     )
 
 
-def _parse_gains(text: str | None) -> tuple[tuple[str, float | bool], ...]:
+def parse_gains(text: str | None) -> tuple[tuple[str, float | bool], ...]:
+    """``"name=value,..."`` (numbers, or true/false/on/off/yes/no) as (name, value) pairs;
+    ValueError names the bad entry. The names are checked by the controller (with_gains)."""
     if text is None or not text.strip():
         return ()
     out: list[tuple[str, float | bool]] = []
@@ -96,7 +98,7 @@ def _parse_gains(text: str | None) -> tuple[tuple[str, float | bool], ...]:
 
 def loop_settings(args: argparse.Namespace, *, period_s: float) -> dict[str, Any]:
     """RunSettings keyword arguments from the flags; ValueError names the flag and its range."""
-    gains = _parse_gains(args.gains)
+    gains = parse_gains(args.gains)
     config = controller_config(args.controller or "adaptive-admittance")
     try:
         with_gains(config, **dict(gains))

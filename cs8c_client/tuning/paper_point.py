@@ -50,7 +50,7 @@ class PointSpec:
     extra_delay_ticks: int = 0
     trace_s: float = PAPER_TRACE_S
     seed: int = 0
-    gains: tuple[tuple[str, float], ...] = ()
+    gains: tuple[tuple[str, float | bool], ...] = ()
 
     def controller_config(self) -> ControllerConfig:
         return with_gains(controller_config(self.controller), **dict(self.gains))

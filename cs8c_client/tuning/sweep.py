@@ -38,8 +38,11 @@ def grid(
     extra_delay_ms: Iterable[float] = EXTRA_DELAY_MS,
     trace_s: float = PAPER_TRACE_S,
     seed: int = 0,
+    gains: tuple[tuple[str, float | bool], ...] = (),
 ) -> list[PointSpec]:
-    """Every (controller, K, D, hand mass, delay) point; delays must be whole 4 ms ticks."""
+    """Every (controller, K, D, hand mass, delay) point; delays must be whole 4 ms ticks;
+    ``gains`` (flat names, registry.with_gains) apply to every controller of the sweep, and
+    ConfigError names one a controller does not have."""
     ticks = []
     for ms in extra_delay_ms:
         n = ms / PERIOD_MS
@@ -60,6 +63,7 @@ def grid(
                         extra_delay_ticks=delay,
                         trace_s=trace_s,
                         seed=seed,
+                        gains=gains,
                     )
                 )
     return points

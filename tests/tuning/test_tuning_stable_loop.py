@@ -104,6 +104,25 @@ def test_the_grid_and_point_specs_are_validated() -> None:
         PointSpec(PAPER_PI, hand_mass_kg=9.0)
     with pytest.raises(ConfigError, match=r"gains.kp=1.0: allowed one of"):
         PointSpec(PAPER_PI, gains=(("kp", 1.0),))
+    swept = grid([ADAPTIVE_ADMITTANCE], stiffness_npm=[300.0], hand_mass_kg=[1.5],
+                 extra_delay_ms=[0.0], gains=(("damping_nspm", 5.0),))  # fmt: skip
+    assert {p.gains for p in swept} == {(("damping_nspm", 5.0),)}
+    assert {p.controller_config().dynamics.damping_nspm for p in swept} == {5.0}  # type: ignore[union-attr]
+    with pytest.raises(ConfigError, match=r"gains.damping_nspm=5.0: allowed one of"):
+        grid([PAPER_PI], gains=(("damping_nspm", 5.0),))  # a gain the PI does not have
+
+
+def test_the_stability_map_bench_rejects_a_bad_gain_by_name() -> None:
+    import subprocess
+    import sys
+
+    bench = Path(__file__).resolve().parents[2] / "bench" / "bench_stability_map.py"
+    out = subprocess.run(
+        [sys.executable, str(bench), "--controllers", ADAPTIVE_ADMITTANCE, "--gains", "nope=1"],
+        capture_output=True, text=True, timeout=120, check=False,
+    )  # fmt: skip
+    assert out.returncode == 2
+    assert "--gains: gains.nope=1.0: allowed one of" in out.stderr
 
 
 def test_a_sweep_on_a_dask_cluster_matches_the_process_pool() -> None:
