@@ -122,6 +122,8 @@ class MonitorConfig:
         oscillate, N (0.01..20).
     slow_unconditional: above this many slow thresholds the slow band counts whatever the sign
         of its port power (1..1000; 1000: never), see stability_monitor.py.
+    slow_ringing: above this many slow thresholds a slow band at a positive port power still
+        holds off the recovery (1..1000; 1000: never), see stability_monitor.py.
     damping_rate: virtual damping added per second per N of slow-band RMS above the threshold,
         N·s/m per N·s (0..1e5); mass_rate: virtual mass added likewise for the fast band, kg per
         N·s (0..1e4).
@@ -141,6 +143,7 @@ class MonitorConfig:
     power_tau_s: float = 0.3
     slow_threshold_n: float = 0.35
     slow_unconditional: float = 4.0
+    slow_ringing: float = 2.0
     fast_threshold_n: float = 0.3
     damping_rate: float = 400.0
     mass_rate: float = 15.0
@@ -167,6 +170,7 @@ class MonitorConfig:
         _check_range("MonitorConfig.slow_threshold_n", self.slow_threshold_n, 0.01, 20.0, "N")
         _check_range("MonitorConfig.fast_threshold_n", self.fast_threshold_n, 0.01, 20.0, "N")
         _check_range("MonitorConfig.slow_unconditional", self.slow_unconditional, 1.0, 1000.0, "")
+        _check_range("MonitorConfig.slow_ringing", self.slow_ringing, 1.0, 1000.0, "")
         _check_range("MonitorConfig.damping_rate", self.damping_rate, 0.0, 1e5, "N·s/m per N·s")
         _check_range("MonitorConfig.mass_rate", self.mass_rate, 0.0, 1e4, "kg per N·s")
         _check_range("MonitorConfig.max_damping_nspm", self.max_damping_nspm, 0.5, 5000.0, "N·s/m")

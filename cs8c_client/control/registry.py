@@ -89,6 +89,7 @@ _ADMITTANCE_GAINS = {
     "max_damping_nspm": ("monitor", "max_damping_nspm"),
     "max_mass_kg": ("monitor", "max_mass_kg"),
     "slow_unconditional": ("monitor", "slow_unconditional"),
+    "slow_ringing": ("monitor", "slow_ringing"),
     "transient_ratio": ("monitor", "transient_ratio"),
 }
 

@@ -56,7 +56,12 @@ ratio: K 100 / D 2 / 3 kg / +4 ms on the stability map went from 1.8 to 6 kg in 
 one bounce, and the stylus then drifted into the wall along the next side (a transducer-
 saturation stop); gated, 3.75 kg and no stop. Once both bands have stayed quiet (below
 QUIET of their thresholds, or the slow band passive) for ``hold_s``, the values relax back to
-the bases with ``recover_tau_s``.
+the bases with ``recover_tau_s``. A slow band at a positive power counts as quiet only below
+``slow_ringing`` (2) thresholds: a stiff, lightly damped grip's mode (K 2000 / D 2 / 0.5 kg,
+~4 Hz, ζ ≈ 0.1) excited by the person's tremor takes energy in at the port, yet once the
+damping that held it relaxed, it rang at 1.1-1.6 N RMS through the final hold (the stability
+map at +8 ms, seed 1: a sustained oscillation, 0.30 mm of drift at the release; kept, 0.27 N and
+0.007 mm).
 """
 
 from __future__ import annotations
@@ -245,7 +250,11 @@ class StabilityMonitor:
                 d = self.damping + cfg.damping_rate * excess_slow * period
                 self.damping = min(d, cfg.max_damping_nspm)
             return
-        slow_quiet = slow_rms < QUIET * cfg.slow_threshold_n or not active
+        # a passive slow band is quiet, unless it still rings hard: the adapted damping is
+        # what holds a lightly damped grip mode that the person's tremor keeps exciting
+        slow_quiet = slow_rms < QUIET * cfg.slow_threshold_n or (
+            not active and slow_rms < cfg.slow_ringing * cfg.slow_threshold_n
+        )
         if slow_quiet and fast_rms < QUIET * cfg.fast_threshold_n:
             self.quiet_s += period
         else:

@@ -299,6 +299,7 @@ def test_registry_names_and_the_paper_pi_is_todays_cell_pi() -> None:
         (lambda: MonitorConfig(recover_tau_s=0.0), r"recover_tau_s=0.0: allowed"),
         (lambda: MonitorConfig(transient_tau_s=0.1), r"transient_tau_s=0.1: allowed 0.002..0.04"),
         (lambda: MonitorConfig(transient_ratio=1.5), r"transient_ratio=1.5: allowed 0..1"),
+        (lambda: MonitorConfig(slow_ringing=0.5), r"slow_ringing=0.5: allowed 1..1000"),
         (lambda: with_gains(AdmittanceConfig(), transient_ratio=-1), r"transient_ratio=-1: al"),
         (
             lambda: AdmittanceConfig(monitor=MonitorConfig(max_damping_nspm=5.0)),

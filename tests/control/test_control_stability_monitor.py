@@ -176,3 +176,35 @@ def test_an_impact_that_dies_away_by_itself_adds_little_mass() -> None:
     assert _impact_mass() < 0.6  # only while the bounce itself lasts: 0.51 kg
     # a sustained chatter of the same band still adds mass at the full rate: see
     # test_injected_chatter_adds_mass_smoothly_and_recovers
+
+
+def _damping_after_ringing(amplitude_n: float, **monitor: float) -> tuple[float, float]:
+    """The monitor alone: 0.5 s of a 6 Hz oscillation the port feeds (force against the
+    commanded velocity) raises the damping; then 3 s of a 6 Hz force of ``amplitude_n`` in phase
+    with the velocity (the port takes energy in: the person's tremor exciting a lightly damped
+    grip). The damping after the first half second and at the end (N·s/m)."""
+    from cs8c_client.control.stability_monitor import StabilityMonitor
+
+    mon = StabilityMonitor(MonitorConfig(**monitor), base_damping=10.0, base_mass=1.5)
+    raised = 0.0
+    for k in range(round(4.0 / T)):
+        s = math.sin(2 * math.pi * 6.0 * k * T)
+        if k * T < 0.5:
+            mon.update(T, (2.0 * s, 0.0, 0.0), (-0.01 * s, 0.0, 0.0))
+            raised = mon.damping
+        else:
+            mon.update(T, (amplitude_n * s, 0.0, 0.0), (0.01 * s, 0.0, 0.0))
+    return raised, mon.damping
+
+
+def test_damping_is_kept_while_a_passive_slow_band_still_rings_hard() -> None:
+    """A stiff, lightly damped grip's mode excited by tremor takes energy in at the port; the
+    damping that holds it must not relax while it still rings at ~1 N (K 2000 / D 2 / 0.5 kg /
+    +8 ms on the stability map, seed 1: 1.1-1.6 N RMS through the final hold once it did)."""
+    raised, end = _damping_after_ringing(2.2)  # ~1.0 N RMS in the band: 2.9 thresholds
+    assert raised > 20.0
+    assert end >= raised  # held, not relaxed (the first ticks still see the fed power's mean)
+    _, relaxed = _damping_after_ringing(2.2, slow_ringing=1000.0)  # passive alone is quiet
+    assert relaxed < 0.5 * (raised + 10.0)
+    _, tremor = _damping_after_ringing(1.0)  # tremor-sized (~0.46 N RMS): relaxes as before
+    assert tremor < 0.5 * (raised + 10.0)
