@@ -26,7 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from cs8c_client.app.config import CellConfig
-from cs8c_client.control import Controller
+from cs8c_client.control import AdmittanceController, Controller
 from cs8c_client.control.guiding import (
     GuidingFrame,
     GuidingMode,
@@ -218,7 +218,12 @@ class ModeActions:
             self.motion.reset_motion()
         self._guided = mode
         self._pending_guiding = self.guiding[mode]
+        previous = self.controller
         self.controller = self._controller_for(self.guiding[mode])
+        if isinstance(self.controller, AdmittanceController):
+            # each mode has its own controller (its axes); the person's grip is the same: a
+            # stiff grip that needed the monitor's damping in WAIT needs it in TEACH at once
+            self.controller.adopt_adaptation(previous)
         self.controller.reset()
 
     def enter_velocity_mode_when_ready(self) -> None:

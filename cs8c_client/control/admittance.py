@@ -202,6 +202,12 @@ class AdmittanceController:
         self.state.reset()
         self.monitor.reset_filters()
 
+    def adopt_adaptation(self, previous: object) -> None:
+        """On a guiding-mode switch: keep the damping the previous mode's admittance
+        adapted (StabilityMonitor.adopt); nothing to take from another kind of controller."""
+        if isinstance(previous, AdmittanceController) and previous is not self:
+            self.monitor.adopt(previous.monitor)
+
     def update(self, now: float, period: float, sample: WrenchSample | None) -> TwistCommand:
         """Run one tick (now: tick time, s, recorded; period: s, > 0) and return the twist."""
         if period != self._period:

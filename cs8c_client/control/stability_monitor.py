@@ -160,6 +160,20 @@ class StabilityMonitor:
         self.fast_energy_short = 0.0
         self.slow_power = 0.0
 
+    def adopt(self, other: StabilityMonitor) -> None:
+        """Take over the damping ``other`` (the monitor of the cell's previous guiding mode)
+        adapted, within this monitor's bounds: it answers the grip (a stiff grip against the
+        loop's delay), which is the same person's whatever axes the new mode frees, and the slow
+        band takes 0.3-1 s to grow again, which a K 5000 grip at +8 ms did not survive (the
+        damping lost at WAIT -> TEACH, a protective stop 1.1-1.3 s later). Not the mass: it
+        answers the inertial path's chatter on the axes that were free (lowering along z), the
+        fast band finds it again within a few ticks if the new axes chatter, and carried into
+        TEACH it made a soft 3 kg hand heavy and slow into the first corner (> 5 % chatter from
+        the wall at K 100 / D 10 / 3 kg / +8 ms)."""
+        cfg = self._cfg
+        self.damping = min(max(other.damping, self._base_damping), cfg.max_damping_nspm)
+        self.quiet_s = other.quiet_s
+
     def _coefficients(self, period: float) -> None:
         cfg = self._cfg
         lo, hi = cfg.slow_band_hz

@@ -136,3 +136,24 @@ async def test_sensor_saturation_makes_a_protective_stop(tmp_path: Path) -> None
 
 def test_mode_codes_cover_every_mode() -> None:
     assert set(MODE_CODES) == set(Mode)
+
+
+async def test_the_damping_a_grip_needed_in_wait_carries_into_teach(tmp_path: Path) -> None:
+    """Each guiding mode has its own controller (its axes), the person's grip is the same: the
+    damping the stability monitor adapted in WAIT goes on in TEACH (at the stability map's K 5000
+    / 0.5 kg / +8 ms it was lost at F2 and the grip rang into a protective stop 1.1 s later); the
+    mass, which answers chatter on the axes that were free, starts again from its base."""
+    from cs8c_client.control import AdmittanceController
+
+    sim = await make_cell(tmp_path, keys="0.1:F1,1.0:F2", operator="none")
+    await sim.run(0.9)
+    wait = sim.cell.actions.controller
+    assert isinstance(wait, AdmittanceController)
+    wait.monitor.damping, wait.monitor.mass = 60.0, 4.0  # what a stiff grip made it adapt
+    await sim.run(0.2)
+    assert sim.cell.modes.mode is Mode.TEACH
+    teach = sim.cell.actions.controller
+    assert isinstance(teach, AdmittanceController) and teach is not wait
+    base = teach.config.dynamics
+    assert teach.monitor.damping > 0.9 * 60.0  # carried (then relaxing once quiet: 1 s)
+    assert teach.monitor.mass == base.mass_kg

@@ -208,3 +208,19 @@ def test_damping_is_kept_while_a_passive_slow_band_still_rings_hard() -> None:
     assert relaxed < 0.5 * (raised + 10.0)
     _, tremor = _damping_after_ringing(1.0)  # tremor-sized (~0.46 N RMS): relaxes as before
     assert tremor < 0.5 * (raised + 10.0)
+
+
+def test_a_new_mode_adopts_the_adapted_damping_within_its_bounds() -> None:
+    from cs8c_client.control import ComplianceConfig, ComplianceController
+
+    old, new = _controller(), _controller()
+    old.monitor.damping, old.monitor.mass = 1e4, 6.0
+    new.adopt_adaptation(old)
+    assert new.monitor.damping == new.config.monitor.max_damping_nspm  # within its ceiling
+    assert new.monitor.mass == new.config.dynamics.mass_kg  # the mass is not carried
+    old.monitor.damping = 0.0
+    new.adopt_adaptation(old)
+    assert new.monitor.damping == new.config.dynamics.damping_nspm  # never below its base
+    new.monitor.damping = 30.0
+    new.adopt_adaptation(ComplianceController(ComplianceConfig(), T_S_T=np.eye(4)))
+    assert new.monitor.damping == 30.0  # nothing to take from the paper's PI
