@@ -129,9 +129,11 @@ class GripActivation:
         a = -math.expm1(-dt / p.activation_tau_s)
         self._level += a * (wanted - self._level)
         self._level_along += a * (wanted_along - self._level_along)
-        k = min(p.stiffness * self._level, p.max_stiffness)
-        self.stiffness = k
-        self.damping = p.damping * math.sqrt(k / p.stiffness)
-        k = min(p.stiffness * self._level_along, p.max_stiffness)
-        self.stiffness_along = k
-        self.damping_along = p.damping * math.sqrt(k / p.stiffness)
+        self.stiffness, self.damping = self._impedance(self._level)
+        self.stiffness_along, self.damping_along = self._impedance(self._level_along)
+
+    def _impedance(self, level: float) -> tuple[float, float]:
+        """K_eff (capped) and D_eff = D0 sqrt(K_eff / K0) at the stiffness factor ``level``."""
+        p = self.params
+        k = min(p.stiffness * level, p.max_stiffness)
+        return k, p.damping * math.sqrt(k / p.stiffness)
