@@ -85,7 +85,8 @@ class _Tremor:
             out[0] += math.sin(w + ph[0])
             out[1] += math.sin(w + ph[1])
             out[2] += math.sin(w + ph[2])
-        return np.array(out) * scale
+        offset: FloatArray = np.array(out) * scale
+        return offset
 
 
 class VirtualOperator:

@@ -65,13 +65,15 @@ def rotation_vector(R: FloatArray) -> FloatArray:
     angle = math.acos(cos)
     axis = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
     if angle < 1e-9:
-        return 0.5 * axis
+        small: FloatArray = 0.5 * axis
+        return small
     s = math.sin(angle)
     if s < 1e-6:  # near pi: the axis from the symmetric part
         w, v = np.linalg.eigh(0.5 * (R + R.T))
         out: FloatArray = v[:, int(np.argmax(w))] * angle
         return out
-    return axis * (angle / (2.0 * s))
+    general: FloatArray = axis * (angle / (2.0 * s))
+    return general
 
 
 class TwistingOperator(VirtualOperator):

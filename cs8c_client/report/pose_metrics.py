@@ -25,13 +25,15 @@ def rotvec(R: FloatArray) -> FloatArray:
     angle = math.acos(cos)
     v = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
     if angle < 1e-9:
-        return 0.5 * v
+        small: FloatArray = 0.5 * v
+        return small
     s = math.sin(angle)
     if s < 1e-6:
         w, vec = np.linalg.eigh(0.5 * (R + R.T))
         out: FloatArray = vec[:, int(np.argmax(w))] * angle
         return out
-    return v * (angle / (2.0 * s))
+    general: FloatArray = v * (angle / (2.0 * s))
+    return general
 
 
 def lock_deviation(
