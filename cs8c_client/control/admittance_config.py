@@ -124,6 +124,10 @@ class MonitorConfig:
         of its port power (1..1000; 1000: never), see stability_monitor.py.
     slow_ringing: above this many slow thresholds a slow band at a positive port power still
         holds off the recovery (1..1000; 1000: never), see stability_monitor.py.
+    passive_fraction: a slow band ringing above ``slow_ringing`` thresholds counts as fed by
+        the person only while the port takes in at least this fraction of the band's apparent
+        power (F_rms · v_rms); below it the ringing is the loop's own and adds damping (0..1;
+        0: the sign of the power alone), see stability_monitor.py.
     damping_rate: virtual damping added per second per N of slow-band RMS above the threshold,
         N·s/m per N·s (0..1e5); mass_rate: virtual mass added likewise for the fast band, kg per
         N·s (0..1e4).
@@ -144,6 +148,7 @@ class MonitorConfig:
     slow_threshold_n: float = 0.35
     slow_unconditional: float = 4.0
     slow_ringing: float = 2.0
+    passive_fraction: float = 0.3
     fast_threshold_n: float = 0.3
     damping_rate: float = 400.0
     mass_rate: float = 15.0
@@ -171,6 +176,7 @@ class MonitorConfig:
         _check_range("MonitorConfig.fast_threshold_n", self.fast_threshold_n, 0.01, 20.0, "N")
         _check_range("MonitorConfig.slow_unconditional", self.slow_unconditional, 1.0, 1000.0, "")
         _check_range("MonitorConfig.slow_ringing", self.slow_ringing, 1.0, 1000.0, "")
+        _check_range("MonitorConfig.passive_fraction", self.passive_fraction, 0.0, 1.0, "")
         _check_range("MonitorConfig.damping_rate", self.damping_rate, 0.0, 1e5, "N·s/m per N·s")
         _check_range("MonitorConfig.mass_rate", self.mass_rate, 0.0, 1e4, "kg per N·s")
         _check_range("MonitorConfig.max_damping_nspm", self.max_damping_nspm, 0.5, 5000.0, "N·s/m")

@@ -90,6 +90,7 @@ _ADMITTANCE_GAINS = {
     "max_mass_kg": ("monitor", "max_mass_kg"),
     "slow_unconditional": ("monitor", "slow_unconditional"),
     "slow_ringing": ("monitor", "slow_ringing"),
+    "passive_fraction": ("monitor", "passive_fraction"),
     "transient_ratio": ("monitor", "transient_ratio"),
 }
 

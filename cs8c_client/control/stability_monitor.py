@@ -38,7 +38,15 @@ so it fits the 4 ms task (no FFT in the hot path):
   a stiff grip's 5-6 Hz mode can grow while the product stays positive (K 5000 / D 2 / +4 ms
   on the stability map: a slow band of 1.3-4 N for 2 s at a positive power, damping never
   raised, the swing put the stylus on the wall: a protective stop). Growth that large is an
-  oscillation whoever feeds it.
+  oscillation whoever feeds it. Between the two, a band that rings above ``slow_ringing``
+  thresholds (0.7 N) counts as the person's only while its power is at least
+  ``passive_fraction`` (0.3) of its apparent power F_rms·v_rms (the cosine of the phase between
+  the band's force and velocity, both through the same filters): a mode near its stability
+  limit neither takes in nor gives out much, so its sign is a coin toss, while tremor that a
+  grip's spring passes on arrives with the velocity largely in phase. Measured: K 5000 / D 10 /
+  1.5 kg / +8 ms rang at 1.2-1.6 N RMS through the final hold with cos φ ≈ +0.1 (damping held at
+  31 N·s/m, a sustained oscillation, 0.16 mm of drift); a heavily damped K 5000 grip's tremor
+  band wanders over cos φ ≈ -0.4..+0.4 but stays at 0.2-0.35 N, below the ringing level.
 
 Adaptation: while a band's RMS exceeds its threshold, virtual damping (slow band) or virtual
 mass (fast band) grows at a rate proportional to the excess (when both do, only the remedy of
@@ -108,6 +116,7 @@ class StabilityMonitor:
         "slow_energy",
         "slow_energy_long",
         "slow_power",
+        "slow_velocity_energy",
         "triggers",
     )
 
@@ -132,6 +141,7 @@ class StabilityMonitor:
         self.fast_energy = 0.0
         self.fast_energy_short = 0.0
         self.slow_power = 0.0
+        self.slow_velocity_energy = 0.0
         self.quiet_s = 0.0
         self.triggers = 0  # ticks on which a band was above its threshold
         self._primed = False
@@ -159,6 +169,7 @@ class StabilityMonitor:
         self.fast_energy = 0.0
         self.fast_energy_short = 0.0
         self.slow_power = 0.0
+        self.slow_velocity_energy = 0.0
 
     def adopt(self, other: StabilityMonitor) -> None:
         """Take over the damping ``other`` (the monitor of the cell's previous guiding mode)
@@ -213,6 +224,7 @@ class StabilityMonitor:
         slow = 0.0
         fast = 0.0
         power = 0.0
+        v_energy = 0.0
         for i, u in enumerate((fx, fy, fz)):
             hi[i] += a_hi * (u - hi[i])
             hi2[i] += a_hi * (hi[i] - hi2[i])
@@ -229,14 +241,17 @@ class StabilityMonitor:
             vl[i] += a_lo * (vh2[i] - vl[i])
             c1 = vh2[i] - vl[i]
             vl2[i] += a_lo * (c1 - vl2[i])
+            c = c1 - vl2[i]
             slow += b * b
             fast += h * h
-            power += b * (c1 - vl2[i])
+            power += b * c
+            v_energy += c * c
         a_e = self._a_e
         self.slow_energy += a_e * (slow - self.slow_energy)
         self.fast_energy += a_e * (fast - self.fast_energy)
         self.fast_energy_short += self._a_t * (fast - self.fast_energy_short)
         self.slow_power += self._a_p * (power - self.slow_power)
+        self.slow_velocity_energy += self._a_p * (v_energy - self.slow_velocity_energy)
         self.slow_energy_long += self._a_p * (slow - self.slow_energy_long)
         cfg = self._cfg
         if not cfg.enabled:
@@ -246,6 +261,12 @@ class StabilityMonitor:
         active = self.slow_power < 0.0  # the port puts energy out in the slow band
         big = cfg.slow_unconditional * cfg.slow_threshold_n
         active = active or self.slow_energy_long > big * big
+        ring = cfg.slow_ringing * cfg.slow_threshold_n
+        if not active and self.slow_energy_long > ring * ring:
+            # ringing hard at a port power that is a small part of its apparent power: a mode
+            # near its stability limit, which neither takes in nor gives out much
+            apparent = math.sqrt(self.slow_energy_long * self.slow_velocity_energy)
+            active = self.slow_power < cfg.passive_fraction * apparent
         excess_slow = slow_rms - cfg.slow_threshold_n if active else 0.0
         excess_fast = fast_rms - cfg.fast_threshold_n
         if excess_slow > 0.0 or excess_fast > 0.0:

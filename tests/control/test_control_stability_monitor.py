@@ -210,6 +210,33 @@ def test_damping_is_kept_while_a_passive_slow_band_still_rings_hard() -> None:
     assert tremor < 0.5 * (raised + 10.0)
 
 
+def _damping_under_ringing(amplitude_n: float, lag_deg: float, **monitor: float) -> float:
+    """The monitor alone: 2 s of a 6 Hz force of ``amplitude_n`` with the commanded velocity
+    ``lag_deg`` behind it; the damping at the end (N·s/m, base 10)."""
+    from cs8c_client.control.stability_monitor import StabilityMonitor
+
+    mon = StabilityMonitor(MonitorConfig(**monitor), base_damping=10.0, base_mass=1.5)
+    lag = math.radians(lag_deg)
+    for k in range(round(2.0 / T)):
+        phase = 2 * math.pi * 6.0 * k * T
+        mon.update(
+            T, (amplitude_n * math.sin(phase), 0.0, 0.0), (0.01 * math.sin(phase - lag), 0.0, 0.0)
+        )
+    return mon.damping
+
+
+def test_a_hard_ringing_that_the_port_barely_takes_in_adds_damping() -> None:
+    """A stiff grip's mode near its stability limit (K 5000 / D 10 / 1.5 kg / +8 ms on the
+    stability map: 1.2-1.6 N RMS at ~4 Hz through the final hold, a sustained oscillation) has
+    force and velocity nearly in quadrature: the port power is a small positive fraction of the
+    band's apparent power, which read as the person's tremor feeding it. Ringing that hard with
+    so little power taken in is the loop's own: it gets damping."""
+    assert _damping_under_ringing(2.0, 80.0) > 30.0  # ~1.3 N RMS, cos 0.17
+    assert _damping_under_ringing(2.0, 80.0, passive_fraction=0.0) == 10.0  # the sign alone
+    assert _damping_under_ringing(2.0, 20.0) == 10.0  # clearly taken in: the person's
+    assert _damping_under_ringing(0.8, 80.0) == 10.0  # tremor-sized (~0.5 N RMS): left alone
+
+
 def test_a_new_mode_adopts_the_adapted_damping_within_its_bounds() -> None:
     from cs8c_client.control import ComplianceConfig, ComplianceController
 

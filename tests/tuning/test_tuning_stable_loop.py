@@ -85,6 +85,17 @@ def test_a_very_soft_grip_is_paced_to_the_stylus_and_stays_off_the_wall() -> Non
     assert r["drift_mm"] is not None and r["drift_mm"] < 0.5
 
 
+def test_a_stiff_grip_near_its_stability_limit_does_not_ring_on_through_the_hold() -> None:
+    """K 5000 N/m, D 10, a 1.5 kg hand, +8 ms: the grip's ~4 Hz mode rang at 1.5 N RMS through
+    the final hold (a sustained oscillation, 0.16 mm of drift at the release) while the monitor
+    read the barely positive port power as the person's; ringing that hard at so small a power
+    now adds damping (MonitorConfig.passive_fraction)."""
+    r = run_point(PointSpec(ADAPTIVE_ADMITTANCE, 5000.0, 10.0, 1.5, extra_delay_ticks=2))
+    assert r["protective_stops"] == 0
+    assert not r["sustained"] and r["sustained_osc_n"] < 1.0  # 0.60 N (1.55 before)
+    assert r["drift_mm"] is not None and r["drift_mm"] < 0.05  # 0.009 mm (0.16 before)
+
+
 def test_the_grid_and_point_specs_are_validated() -> None:
     assert damping_values(300.0) == (2.0, 10.0, 15.0)
     assert damping_values(200.0) == (2.0, 10.0)  # 0.05 K = 10: once
