@@ -77,15 +77,27 @@ def _slerp(qa: FloatArray, qb: FloatArray, u: float) -> FloatArray:
     return out
 
 
+#: Path poses within this distance (m) of the closest one count as the same place when the
+#: executed orientation is compared (replay_orientation_error_deg).
+SAME_PLACE_M = 1e-4
+#: Samples of each candidate stretch of a segment.
+_STRETCH_SAMPLES = 9
+
+
 def replay_orientation_error_deg(
     executed_p_B: ArrayLike,
     executed_quat_B: ArrayLike,
     path_p_B: ArrayLike,
     path_quat_B: ArrayLike,
+    same_place_m: float = SAME_PLACE_M,
 ) -> float:
-    """Largest angle (degrees) between each executed orientation and the compressed path's
-    orientation at the executed point's projection on its nearest segment (movel slerps the
-    orientation in step with the line)."""
+    """Largest angle (degrees) between an executed orientation and the compressed path's
+    orientation where the executed point is (movel slerps the orientation in step with the
+    line). "Where it is" is every path pose within ``same_place_m`` of the closest path point
+    to the executed one, and the smallest angle over them counts: where the person turned the
+    tool nearly in place (a 0.1 mm segment carrying 0.7° on the tilted edge), the position
+    alone cannot tell which of those orientations the replay has reached, and projecting a
+    point 0.03 mm off the path onto so short a segment read a faithful replay as 0.3° off."""
     P = np.asarray(executed_p_B, dtype=np.float64).reshape(-1, 3)
     Q = np.asarray(executed_quat_B, dtype=np.float64).reshape(-1, 4)
     V = np.asarray(path_p_B, dtype=np.float64).reshape(-1, 3)
@@ -96,10 +108,18 @@ def replay_orientation_error_deg(
         return max(quat_angle_deg(q, VQ[0]) for q in Q)
     a, ab = V[:-1], V[1:] - V[:-1]
     ab2 = np.einsum("ij,ij->i", ab, ab)
+    safe2 = np.where(ab2 > 0.0, ab2, 1.0)
     worst = 0.0
     for p, q in zip(P, Q, strict=True):
-        u = np.clip(np.einsum("ij,ij->i", p - a, ab) / np.where(ab2 > 0.0, ab2, 1.0), 0.0, 1.0)
+        u = np.clip(np.einsum("ij,ij->i", p - a, ab) / safe2, 0.0, 1.0)
         d = np.linalg.norm(a + u[:, None] * ab - p, axis=1)
-        k = int(np.argmin(d))
-        worst = max(worst, quat_angle_deg(q, _slerp(VQ[k], VQ[k + 1], float(u[k]))))
+        reach = float(d.min()) + same_place_m
+        best = math.inf
+        for k in np.flatnonzero(d <= reach):
+            # the stretch of segment k within `reach` of p: |a + t ab - p|^2 <= reach^2
+            half = math.sqrt(max(reach * reach - float(d[k]) ** 2, 0.0) / float(safe2[k]))
+            lo, hi = max(float(u[k]) - half, 0.0), min(float(u[k]) + half, 1.0)
+            for t in np.linspace(lo, hi, _STRETCH_SAMPLES):
+                best = min(best, quat_angle_deg(q, _slerp(VQ[k], VQ[k + 1], float(t))))
+        worst = max(worst, best)
     return worst
