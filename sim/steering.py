@@ -15,12 +15,19 @@ Figures: Saunders & Knill (2005, Exp. Brain Res. 162:458-473) saw corrections to
 shifted fingertip within 117 ms for direction errors and after 130-200 ms for distance errors;
 the default 0.15 s sits in that range. Saunders & Knill (2004, J. Neurosci. 24:3223-3234) found
 that both the position and the motion of the seen hand drive the corrections, hence the lead.
-The gain is chosen for the loop, not taken from a source:
-with the visual delay and the ~0.07 s lag of the admittance loop at 300 N/m, 1 /s crosses over
-near 1 rad/s with ~77° of phase margin. Higher gains (2.5 /s with a 0.1 s lead was tried)
-answered the stylus's overshoot at each corner a visual delay late and made a 1 Hz wobble
-along the next side (cross-path deviation 1.8 mm instead of 0.8), so the person here corrects
-gently, and without the lead (default 0).
+The gain is chosen for the loop, not taken from a source. The offset moves the tool through
+the grip's own mode, P(s) = (K + D_h s) / ((M + m_h) s^2 + (D_v + D_h) s + K) (M, D_v: the
+admittance's virtual mass and damping), which is slowest and least damped for a soft, heavy
+grip; with the visual delay and the leak, the loop g / (s + 1/leak_tau) e^(-s delay) P(s) has a
+gain margin, at g = 1 /s, of 13.6 dB at the nominal hand (K 300, D 10, 1.5 kg, M 1.5 kg) but
+5.1 dB at K 100 / D 2 / 3 kg with M 3 kg, 2.9 dB with the ~5 kg the stability monitor adapts
+there at +8 ms of sensor delay: it amplified that grip's 0.5-0.6 Hz cross-path swing by 2.3-3.6
+(peak of the sensitivity), and on the stability map the swing after the first corner put the
+stylus on the wall (protective stops; bench/bench_stability_map.py). Hence 0.5 /s: margins
+19.6 dB nominal and 11.1 / 8.9 dB at that grip (sensitivity peak <= 1.6). Higher gains (2.5 /s
+with a 0.1 s lead was tried) answered the stylus's overshoot at each corner a visual delay late
+and made a 1 Hz wobble along the next side (cross-path deviation 1.8 mm instead of 0.8), so the
+person here corrects gently, and without the lead (default 0).
 The leak lets a steady error that the arm cannot remove (a locked axis) leave a bounded offset.
 """
 
@@ -46,7 +53,7 @@ class SteeringParams:
     max_offset_m: m (0..0.05); axes: which axes of B the person corrects (default the
     horizontal plane: they watch the stylus along the wall; the height is the arm's to hold)."""
 
-    gain: float = 1.0
+    gain: float = 0.5
     lead_s: float = 0.0
     delay_s: float = 0.15
     leak_tau_s: float = 2.0
