@@ -18,9 +18,14 @@ from the impacts) for 1.5-3 kg hands at 11 s per outline; the same hands tracing
 contact; and a 3 kg hand on a 100 N/m grip still trailed 14 mm at 40 mm/s when the plan let go,
 so the "drift after release" measured the coast of a moving tool (1-2.6 mm), not the
 controller. The thresholds sit above the lag of the paper's nominal hand (300 N/m: 4.9 mm RMS,
-9.4 mm at most), which is at rest at the release, so that hand is never slowed. The figures
-are modelling choices, not taken from a source (speed-accuracy trade-offs are well known, e.g.
-Fitts 1954; no figure of theirs is used here).
+9.4 mm at most), which is at rest at the release, so that hand is never slowed. The slowest
+pace is 0.4 of the plan's: at 0.7 a 3 kg hand on a 100 N/m grip with 8 ms of extra sensor delay
+(whose inertial loop needs ~5 kg of virtual mass, cs8c_client/control/stability_monitor.py)
+still trailed 34 mm and caught up at 150 mm/s into the first corner, overshot it by 8 mm and
+swung back onto the wall (D 2 and D 5 N·s/m: protective stops on the stability map); at 0.4,
+with the gentler visual steering (sim/steering.py), neither stops. The figures are modelling
+choices, not taken from a source (speed-accuracy trade-offs are well known, e.g. Fitts 1954; no
+figure of theirs is used here).
 """
 
 from __future__ import annotations
@@ -40,7 +45,7 @@ class PacingParams:
 
     lag_ok_m: float = 0.010
     lag_slow_m: float = 0.025
-    min_rate: float = 0.7
+    min_rate: float = 0.4
     delay_s: float = 0.15
     rate_tau_s: float = 0.2
     release_speed_mps: float = 0.005

@@ -85,6 +85,17 @@ def test_a_very_soft_grip_is_paced_to_the_stylus_and_stays_off_the_wall() -> Non
     assert r["drift_mm"] is not None and r["drift_mm"] < 0.5
 
 
+def test_a_soft_heavy_grip_with_two_ticks_of_delay_stays_off_the_wall() -> None:
+    """K 100 N/m, D 2, a 3 kg hand, +8 ms: the monitor makes the arm heavy (~5 kg) against the
+    inertial chatter, the stylus trailed 34 mm, overshot the first corner by 8 mm and swung back
+    onto the wall (a protective stop). The person who slows down further for a stylus that far
+    behind (sim/pacing.py) and steers it gently (sim/steering.py) makes no contact."""
+    r = run_point(PointSpec(ADAPTIVE_ADMITTANCE, 100.0, 2.0, 3.0, extra_delay_ticks=2))
+    assert r["protective_stops"] == 0
+    assert not r["sustained"]
+    assert r["drift_mm"] is not None and r["drift_mm"] < 0.5
+
+
 def test_a_stiff_grip_near_its_stability_limit_does_not_ring_on_through_the_hold() -> None:
     """K 5000 N/m, D 10, a 1.5 kg hand, +8 ms: the grip's ~4 Hz mode rang at 1.5 N RMS through
     the final hold (a sustained oscillation, 0.16 mm of drift at the release) while the monitor
