@@ -28,12 +28,13 @@ from typing import Any
 import mujoco
 import numpy as np
 import numpy.typing as npt
+import pinocchio as pin
 
 from sim.operator import VirtualOperator
 
 FloatArray = npt.NDArray[np.float64]
 
-__all__ = ["OrientationIntent", "TwistingOperator", "WristImpedance", "rotation_vector"]
+__all__ = ["OrientationIntent", "TwistingOperator", "WristImpedance"]
 
 OrientationIntent = Callable[[FloatArray, FloatArray], tuple[FloatArray, FloatArray]]
 """(intended tip p_B, its velocity v_B) -> (intended tool orientation R_B_T, ω_B rad/s)."""
@@ -57,23 +58,6 @@ class WristImpedance:
             ok = math.isfinite(value) and (value > lo if open_lo else value >= lo) and value <= hi
             if not ok:
                 raise ValueError(f"WristImpedance.{name}={value}: allowed {lo:g}..{hi:g}")
-
-
-def rotation_vector(R: FloatArray) -> FloatArray:
-    """log(R) as a rotation vector (rad), for a rotation matrix R."""
-    cos = max(-1.0, min(1.0, 0.5 * (float(R[0, 0] + R[1, 1] + R[2, 2]) - 1.0)))
-    angle = math.acos(cos)
-    axis = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
-    if angle < 1e-9:
-        small: FloatArray = 0.5 * axis
-        return small
-    s = math.sin(angle)
-    if s < 1e-6:  # near pi: the axis from the symmetric part
-        w, v = np.linalg.eigh(0.5 * (R + R.T))
-        out: FloatArray = v[:, int(np.argmax(w))] * angle
-        return out
-    general: FloatArray = axis * (angle / (2.0 * s))
-    return general
 
 
 class TwistingOperator(VirtualOperator):
@@ -129,7 +113,7 @@ class TwistingOperator(VirtualOperator):
         level = self.stiffness / self.impedance.stiffness  # the grip's activation
         k = self.wrist.stiffness_nmprad * level
         d = self.wrist.damping_nmsprad * math.sqrt(level)
-        tau = k * rotation_vector(self._R0 @ R.T) + d * (self._w0 - self._vel6[:3])
+        tau = k * pin.log3(self._R0 @ R.T) + d * (self._w0 - self._vel6[:3])
         norm = float(np.linalg.norm(tau))
         if norm > self.wrist.max_torque_nm:
             tau *= self.wrist.max_torque_nm / norm

@@ -1,5 +1,6 @@
 """Orientation figures of a run: how well locked axes held, and how closely a replay followed the
-compressed path's orientation (pure numpy; SI in, mm and degrees out where the name says so).
+compressed path's orientation (numpy, and Pinocchio's log3 for rotation vectors; SI in, mm and
+degrees out where the name says so).
 
 Poses are the measured ones (forward kinematics of the measured joints of ticks.csv).
 """
@@ -10,30 +11,14 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
+import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 FloatArray = NDArray[np.float64]
 
-__all__ = ["AXES", "lock_deviation", "quat_angle_deg", "replay_orientation_error_deg", "rotvec"]
+__all__ = ["AXES", "lock_deviation", "quat_angle_deg", "replay_orientation_error_deg"]
 
 AXES = ("x", "y", "z", "rx", "ry", "rz")
-
-
-def rotvec(R: FloatArray) -> FloatArray:
-    """log(R) as a rotation vector (rad)."""
-    cos = max(-1.0, min(1.0, 0.5 * (float(np.trace(R)) - 1.0)))
-    angle = math.acos(cos)
-    v = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
-    if angle < 1e-9:
-        small: FloatArray = 0.5 * v
-        return small
-    s = math.sin(angle)
-    if s < 1e-6:
-        w, vec = np.linalg.eigh(0.5 * (R + R.T))
-        out: FloatArray = vec[:, int(np.argmax(w))] * angle
-        return out
-    general: FloatArray = v * (angle / (2.0 * s))
-    return general
 
 
 def lock_deviation(
@@ -50,9 +35,9 @@ def lock_deviation(
     for T in poses_B:
         R, p = T[:3, :3], T[:3, 3]
         if frame == "tool":
-            dp, dr = R0.T @ (p - p0), rotvec(R0.T @ R)
+            dp, dr = R0.T @ (p - p0), pin.log3(R0.T @ R)
         else:
-            dp, dr = p - p0, rotvec(R @ R0.T)
+            dp, dr = p - p0, pin.log3(R @ R0.T)
         dev = np.concatenate((dp * 1e3, np.degrees(dr)))
         for axis in locked:
             worst[axis] = max(worst[axis], abs(float(dev[AXES.index(axis)])))

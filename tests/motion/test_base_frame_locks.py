@@ -3,9 +3,8 @@ ones (the motion layer alone, no plant)."""
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from cs8c_client.motion import MDesc, MotionConfig
@@ -16,12 +15,6 @@ from sim.kinematics import Tx90Kinematics
 @pytest.fixture(scope="module")
 def kin() -> Tx90Kinematics:
     return Tx90Kinematics.from_model_file()
-
-
-def _rotvec(R: np.ndarray) -> np.ndarray:
-    angle = math.acos(max(-1.0, min(1.0, 0.5 * (np.trace(R) - 1.0))))
-    v = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
-    return v * (0.5 if angle < 1e-9 else angle / (2.0 * math.sin(angle)))
 
 
 @pytest.mark.parametrize("frame", ["base", "tool"])
@@ -36,9 +29,9 @@ def test_locked_axes_hold_while_the_free_ones_move(kin: Tx90Kinematics, frame: s
         vm.tick(0.004)
     T = vm.pose()
     if frame == "base":
-        dp, dr = T[:3, 3] - T0[:3, 3], _rotvec(T[:3, :3] @ T0[:3, :3].T)
+        dp, dr = T[:3, 3] - T0[:3, 3], pin.log3(T[:3, :3] @ T0[:3, :3].T)
     else:
-        dp, dr = T0[:3, :3].T @ (T[:3, 3] - T0[:3, 3]), _rotvec(T0[:3, :3].T @ T[:3, :3])
+        dp, dr = T0[:3, :3].T @ (T[:3, 3] - T0[:3, 3]), pin.log3(T0[:3, :3].T @ T[:3, :3])
     assert abs(dp[2]) < 1e-5  # z held (m)
     assert abs(dr[1]) < 1e-4 and abs(dr[2]) < 1e-4  # ry, rz held (rad)
     assert abs(dp[0]) > 0.01 and abs(dr[0]) > 0.05  # x and rx moved
